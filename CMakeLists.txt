@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.25)
+project(gbrl VERSION 0.1.0 LANGUAGES CXX DESCRIPTION "Gradient Boosting Reinforcement Learning: header-only C++20")
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+option(GBRL_BUILD_TESTS "Build gbrl's tests" ${PROJECT_IS_TOP_LEVEL})
+option(GBRL_BUILD_EXAMPLES "Build gbrl's examples" ${PROJECT_IS_TOP_LEVEL})
+option(GBRL_BUILD_BENCHMARKS "Build gbrl's benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(GBRL_INSTALL "Generate gbrl's install rules" ${PROJECT_IS_TOP_LEVEL})
+option(GBRL_ENABLE_OPENMP "Use OpenMP threads where OpenMP is found" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.11 REQUIRED)
+
+add_library(gbrl INTERFACE)
+add_library(gbrl::gbrl ALIAS gbrl)
+target_compile_features(gbrl INTERFACE cxx_std_20)
+target_include_directories(gbrl INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(gbrl INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+set(GBRL_USES_OPENMP OFF)
+if(GBRL_ENABLE_OPENMP)
+  find_package(OpenMP COMPONENTS CXX)
+  if(OpenMP_CXX_FOUND)
+    set(GBRL_USES_OPENMP ON)
+    target_link_libraries(gbrl INTERFACE OpenMP::OpenMP_CXX)
+  else()
+    message(STATUS "gbrl: OpenMP not found; building serial")
+  endif()
+endif()
+
+# Warnings for gbrl's own programs only; consumers never inherit them.
+add_library(gbrl_warnings INTERFACE)
+target_compile_options(gbrl_warnings INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow>)
+
+if(GBRL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GBRL_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(GBRL_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+if(GBRL_INSTALL)
+  install(TARGETS gbrl EXPORT gbrlTargets)
+  install(DIRECTORY include/gbrl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  set(GBRL_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/gbrl)
+  install(EXPORT gbrlTargets NAMESPACE gbrl:: DESTINATION ${GBRL_CMAKE_DIR})
+  configure_package_config_file(cmake/gbrlConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/gbrlConfig.cmake
+                                INSTALL_DESTINATION ${GBRL_CMAKE_DIR})
+  write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/gbrlConfigVersion.cmake COMPATIBILITY SameMinorVersion
+                                   ARCH_INDEPENDENT)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gbrlConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/gbrlConfigVersion.cmake
+          DESTINATION ${GBRL_CMAKE_DIR})
+endif()

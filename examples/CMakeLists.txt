@@ -1,0 +1,2 @@
+add_executable(supervised_regression supervised_regression.cpp)
+target_link_libraries(supervised_regression PRIVATE gbrl::gbrl gbrl_warnings)

@@ -1,0 +1,208 @@
+#pragma once
+// The gradient-boosted ensemble: theta(x) = bias + sum over trees t of leaf_t(x), where each leaf
+// stores its final contribution -lr_d(t) * (leaf rule's value)[d] (GBRL, Algorithm 1).
+
+#include "gbrl/backend/cpu.hpp"
+#include "gbrl/boosting/ensemble_settings.hpp"
+#include "gbrl/boosting/prediction_cache.hpp"
+#include "gbrl/data/binned_matrix.hpp"
+#include "gbrl/data/category_dictionary.hpp"
+#include "gbrl/data/feature_view.hpp"
+#include "gbrl/data/quantile.hpp"
+#include "gbrl/leaf/mean_gradient.hpp"
+#include "gbrl/learners/tree_learner.hpp"
+
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+namespace gbrl {
+
+/// Trees [first, last) of an ensemble.
+struct tree_range {
+    index_t first = 0;
+    index_t last = 0;
+};
+
+/// A gradient-boosted tree ensemble with D outputs, grown one tree per step on per-sample gradients.
+/// \tparam Learner models tree_learner (greedy<Criterion> or oblivious<Criterion>).
+/// \tparam Generator models candidate_generator (quantile or uniform).
+/// \tparam Leaf models leaf_rule (mean_gradient).
+/// \tparam Backend models backend (cpu; cuda where gbrl::cuda is linked).
+template <tree_learner Learner, candidate_generator Generator = quantile, leaf_rule Leaf = mean_gradient,
+          backend Backend = cpu>
+class ensemble {
+  public:
+    using learner_type = Learner;
+    using criterion_type = typename Learner::criterion;
+    using generator_type = Generator;
+    using leaf_rule_type = Leaf;
+    using backend_type = Backend;
+    using forest_type = typename Learner::forest_type;
+    using tree_type = typename Learner::tree_type;
+
+    /// A new ensemble with no trees and a zero bias. Throws value_error or shape_error on bad settings.
+    explicit ensemble(ensemble_settings settings)
+        : settings_(validated(std::move(settings))), bias_(output_vector::Zero(settings_.n_outputs)),
+          categories_(settings_.n_categorical), forest_(settings_.n_outputs, settings_.n_numeric) {
+        cache_derived_settings();
+    }
+
+    /// An ensemble restored from its parts (what a model file holds); every part is checked.
+    ensemble(ensemble_settings settings, output_vector bias, category_dictionary categories, forest_type forest)
+        : ensemble(std::move(settings)) {
+        set_bias(bias);
+        detail::require<shape_error>(categories.n_features() == settings_.n_categorical, "the category dictionary has ",
+                                     categories.n_features(), " features, the model has ", settings_.n_categorical);
+        detail::require<shape_error>(forest.n_outputs() == settings_.n_outputs &&
+                                         forest.n_numeric() == settings_.n_numeric,
+                                     "the forest's shape disagrees with the settings");
+        categories_ = std::move(categories);
+        forest_ = std::move(forest);
+    }
+
+    [[nodiscard]] const ensemble_settings& settings() const { return settings_; }
+    [[nodiscard]] index_t n_trees() const { return forest_.n_trees(); }
+    [[nodiscard]] int n_outputs() const { return settings_.n_outputs; }
+    [[nodiscard]] const forest_type& forest() const { return forest_; }
+    [[nodiscard]] const category_dictionary& categories() const { return categories_; }
+    /// The dictionary, for encoding categorical strings once up front (see step's code overload).
+    category_dictionary& categories() { return categories_; }
+    [[nodiscard]] const output_vector& bias() const { return bias_; }
+    void set_bias(const output_vector& bias) {
+        detail::require<shape_error>(bias.size() == settings_.n_outputs, "bias has ", bias.size(),
+                                     " values, the model has ", settings_.n_outputs, " outputs");
+        for (index_t d = 0; d < bias.size(); ++d) detail::require(std::isfinite(bias[d]), "bias ", d, " is ", bias[d]);
+        bias_ = bias;
+    }
+
+    /// Learning rate of output d for the tree with index `tree`.
+    [[nodiscard]] double learning_rate(index_t tree, int output) const {
+        return slices_[static_cast<std::size_t>(slice_of_output_[static_cast<std::size_t>(output)])].schedule.at(tree);
+    }
+
+    /// Adds one tree fit on per-sample gradients G (rows x D) of the observations; returns its index.
+    index_t step(const matrix_cref& numeric, const matrix_cref& gradients) {
+        return step(feature_view::of(numeric), gradients);
+    }
+    /// Observations with categorical codes from categories().
+    index_t step(const matrix_cref& numeric, const code_cref& codes, const matrix_cref& gradients) {
+        return step(feature_view::of(numeric, codes), gradients);
+    }
+    /// Observations with categorical strings; categories not yet in the dictionary are added.
+    index_t step(const matrix_cref& numeric, const string_matrix& strings, const matrix_cref& gradients) {
+        const code_matrix codes = categories_.encode(strings, unseen_category::add);
+        return step(feature_view::of(numeric, codes), gradients);
+    }
+    index_t step(const feature_view& features, const matrix_cref& gradients) {
+        validate_features(features, false, "step");
+        detail::require_finite_matrix(gradients, features.rows(), settings_.n_outputs, "gradients");
+        row_matrix split_gradients;
+        criterion_type::prepare(gradients, split_gradients);
+        const tree_settings& tree = settings_.tree;
+        const index_t max_categorical = tree.max_categorical_candidates > 0
+                                            ? tree.max_categorical_candidates
+                                            : index_t{settings_.n_categorical} * tree.n_bins;
+        const binned_matrix binned = bin_batch<Generator>(features, split_gradients.data(), settings_.n_outputs,
+                                                          tree.n_bins, max_categorical, settings_.n_threads);
+        const growth_input input{binned,         split_gradients,
+                                 gradients,      split_constraints{tree.min_data_in_leaf, feature_weights_},
+                                 tree.max_depth, settings_.n_threads};
+        tree_type grown = Learner::template grow<Backend, Leaf>(input);
+        scale_leaves(grown.leaf_values, n_trees());
+        forest_.append(grown);
+        return n_trees() - 1;
+    }
+
+    /// bias + every tree, rows x D.
+    [[nodiscard]] row_matrix predict(const matrix_cref& numeric) const {
+        return predict(feature_view::of(numeric), {0, n_trees()});
+    }
+    [[nodiscard]] row_matrix predict(const matrix_cref& numeric, const code_cref& codes) const {
+        return predict(feature_view::of(numeric, codes), {0, n_trees()});
+    }
+    /// Categories the dictionary does not know take the "not equal" branch of every split.
+    [[nodiscard]] row_matrix predict(const matrix_cref& numeric, const string_matrix& strings) const {
+        const code_matrix codes = categories_.lookup(strings);
+        return predict(feature_view::of(numeric, codes), {0, n_trees()});
+    }
+    /// bias + trees [range.first, range.last).
+    [[nodiscard]] row_matrix predict(const feature_view& features, tree_range range) const {
+        validate_features(features, true, "predict");
+        detail::require(range.first >= 0 && range.first <= range.last && range.last <= n_trees(), "tree range [",
+                        range.first, ", ", range.last, ") is not inside the ", n_trees(), " trees");
+        row_matrix out = bias_.transpose().replicate(features.rows(), 1);
+        Backend::predict(forest_, features, range.first, range.last, out.data(), settings_.n_threads);
+        return out;
+    }
+
+    /// A cache of the full ensemble's predictions on these observations.
+    [[nodiscard]] prediction_cache make_cache(const matrix_cref& numeric) const {
+        return make_cache(numeric, code_matrix(numeric.rows(), 0));
+    }
+    [[nodiscard]] prediction_cache make_cache(const matrix_cref& numeric, const code_cref& codes) const {
+        const feature_view features = feature_view::of(numeric, codes);
+        row_matrix predictions = predict(features, {0, n_trees()});
+        return {row_matrix(numeric), code_matrix(codes), std::move(predictions), n_trees()};
+    }
+    [[nodiscard]] prediction_cache make_cache(const matrix_cref& numeric, const string_matrix& strings) const {
+        return make_cache(numeric, categories_.lookup(strings));
+    }
+    /// Adds the trees appended since the cache was last brought up to date. The sums are the same, in
+    /// the same order, as a full predict, so the cache equals predict() bit for bit.
+    void update(prediction_cache& cache) const {
+        row_matrix& predictions = detail::cache_access::predictions(cache);
+        index_t& applied = detail::cache_access::n_trees(cache);
+        detail::require<shape_error>(predictions.cols() == settings_.n_outputs && applied <= n_trees() &&
+                                         cache.numeric().cols() == settings_.n_numeric &&
+                                         cache.codes().cols() == settings_.n_categorical,
+                                     "the prediction cache was not made by this ensemble");
+        if (applied == n_trees()) return;
+        const feature_view features = feature_view::of(cache.numeric(), cache.codes());
+        Backend::predict(forest_, features, applied, n_trees(), predictions.data(), settings_.n_threads);
+        applied = n_trees();
+    }
+
+  private:
+    static ensemble_settings validated(ensemble_settings settings) {
+        settings.validate();
+        return settings;
+    }
+
+    void cache_derived_settings() {
+        slices_ = settings_.effective_slices();
+        feature_weights_ = settings_.effective_weights();
+        slice_of_output_.assign(static_cast<std::size_t>(settings_.n_outputs), 0);
+        for (std::size_t s = 0; s < slices_.size(); ++s)
+            for (int d = slices_[s].begin; d < slices_[s].end; ++d)
+                slice_of_output_[static_cast<std::size_t>(d)] = static_cast<int>(s);
+    }
+
+    void validate_features(const feature_view& features, bool allow_unseen, const char* what) const {
+        std::vector<std::int32_t> sizes(static_cast<std::size_t>(settings_.n_categorical));
+        for (int c = 0; c < settings_.n_categorical; ++c) sizes[static_cast<std::size_t>(c)] = categories_.size(c);
+        features.validate(settings_.n_numeric, settings_.n_categorical, sizes.data(), allow_unseen, what);
+        detail::require<shape_error>(features.rows() < std::numeric_limits<std::int32_t>::max(), what, ": ",
+                                     features.rows(), " rows is more than one batch may hold");
+    }
+
+    /// Turns the leaf rule's values into contributions: -lr_d(tree) * value.
+    void scale_leaves(std::vector<float>& leaf_values, index_t tree) const {
+        const auto n_outputs = static_cast<std::size_t>(settings_.n_outputs);
+        for (std::size_t k = 0; k < leaf_values.size(); ++k) {
+            const auto d = static_cast<int>(k % n_outputs);
+            leaf_values[k] = static_cast<float>(-learning_rate(tree, d) * leaf_values[k]);
+        }
+    }
+
+    ensemble_settings settings_;
+    output_vector bias_;
+    category_dictionary categories_;
+    forest_type forest_;
+    std::vector<lr_slice> slices_;
+    std::vector<int> slice_of_output_;
+    std::vector<double> feature_weights_;
+};
+
+} // namespace gbrl

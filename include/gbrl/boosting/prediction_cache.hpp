@@ -1,0 +1,48 @@
+#pragma once
+// Predictions of a fixed sample set, kept current as trees are appended. Trees are only ever added,
+// so bringing the cache up to date costs the new trees alone, never a full-ensemble predict.
+
+#include "gbrl/data/matrix.hpp"
+
+#include <utility>
+
+namespace gbrl {
+
+namespace detail {
+struct cache_access;
+}
+
+/// Made by ensemble::make_cache and refreshed by ensemble::update. Holds its own copy of the
+/// observations, so the caller's storage may change or go away.
+class prediction_cache {
+  public:
+    prediction_cache() = default;
+    prediction_cache(row_matrix numeric, code_matrix codes, row_matrix predictions, index_t n_trees)
+        : numeric_(std::move(numeric)), codes_(std::move(codes)), predictions_(std::move(predictions)),
+          n_trees_(n_trees) {}
+
+    /// rows x n_outputs: bias plus every tree applied so far.
+    [[nodiscard]] const row_matrix& predictions() const { return predictions_; }
+    /// Number of trees the predictions include.
+    [[nodiscard]] index_t n_trees() const { return n_trees_; }
+    [[nodiscard]] index_t rows() const { return predictions_.rows(); }
+    [[nodiscard]] const row_matrix& numeric() const { return numeric_; }
+    [[nodiscard]] const code_matrix& codes() const { return codes_; }
+
+  private:
+    friend struct detail::cache_access;
+    row_matrix numeric_;
+    code_matrix codes_;
+    row_matrix predictions_;
+    index_t n_trees_ = 0;
+};
+
+namespace detail {
+/// The ensemble's way to refresh a cache it made.
+struct cache_access {
+    static row_matrix& predictions(prediction_cache& cache) { return cache.predictions_; }
+    static index_t& n_trees(prediction_cache& cache) { return cache.n_trees_; }
+};
+} // namespace detail
+
+} // namespace gbrl

@@ -1,0 +1,143 @@
+#pragma once
+// A batch turned into small bin indices, the input of every histogram.
+//
+// Numeric feature with thresholds t_0 < ... < t_{k-1}: bin(x) = #{j : t_j < x}, in [0, k]; the
+// candidate split j sends bins <= j left and bins > j right, which is exactly "x > t_j goes right".
+// Categorical feature with candidate categories c_1 < ... < c_m (codes): bin(x) = b when x == c_b,
+// 0 for every other category; the candidate split b sends bin b right (one-vs-rest).
+
+#include "gbrl/core/error.hpp"
+#include "gbrl/core/threading.hpp"
+#include "gbrl/data/candidate_generator.hpp"
+#include "gbrl/data/feature_view.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <map>
+#include <span>
+#include <tuple>
+#include <vector>
+
+namespace gbrl {
+
+/// Bin indices of one batch, feature-major, with the thresholds and categories the bins stand for.
+struct binned_matrix {
+    index_t rows = 0;
+    index_t n_numeric = 0;
+    index_t n_categorical = 0;
+    /// bins[f * rows + i]: bin of sample i in feature f (numeric features first, then categorical).
+    std::vector<std::uint16_t> bins;
+    /// Numeric feature f: its thresholds (split at bin j means x > thresholds[f][j]).
+    std::vector<std::vector<float>> thresholds;
+    /// Categorical feature c: categories[c][b - 1] is the code of bin b (b >= 1).
+    std::vector<std::vector<std::int32_t>> categories;
+    /// First histogram row of each feature; feature f has bin_offset[f + 1] - bin_offset[f] bins.
+    std::vector<index_t> bin_offset;
+
+    [[nodiscard]] index_t n_features() const { return n_numeric + n_categorical; }
+    [[nodiscard]] index_t total_bins() const { return bin_offset.back(); }
+    [[nodiscard]] index_t n_bins(index_t feature) const { return bin_offset[feature + 1] - bin_offset[feature]; }
+    [[nodiscard]] bool is_categorical(index_t feature) const { return feature >= n_numeric; }
+    [[nodiscard]] const std::uint16_t* column(index_t feature) const { return bins.data() + feature * rows; }
+};
+
+namespace detail {
+
+/// Categorical candidates of a batch: every (feature, category) pair present, or, when there are more
+/// than max_candidates, the max_candidates pairs with the largest mean squared split-gradient norm
+/// (ties to the lower feature, then the lower code, so the choice is deterministic).
+inline std::vector<std::vector<std::int32_t>> categorical_candidates(const feature_view& features,
+                                                                     const float* split_gradients, index_t n_outputs,
+                                                                     index_t max_candidates) {
+    struct pair_stats {
+        double squared_norm_sum = 0;
+        index_t count = 0;
+    };
+    std::vector<std::map<std::int32_t, pair_stats>> seen(static_cast<std::size_t>(features.n_categorical()));
+    index_t n_pairs = 0;
+    for (index_t i = 0; i < features.rows(); ++i) {
+        double squared_norm = 0;
+        for (index_t d = 0; d < n_outputs; ++d) {
+            const double g = split_gradients[i * n_outputs + d];
+            squared_norm += g * g;
+        }
+        for (index_t c = 0; c < features.n_categorical(); ++c) {
+            auto [entry, added] = seen[static_cast<std::size_t>(c)].try_emplace(features.code(i, c));
+            n_pairs += added ? 1 : 0;
+            entry->second.squared_norm_sum += squared_norm;
+            entry->second.count += 1;
+        }
+    }
+    std::vector<std::vector<std::int32_t>> kept(seen.size());
+    if (n_pairs <= max_candidates) {
+        for (std::size_t c = 0; c < seen.size(); ++c)
+            for (const auto& [code, stats] : seen[c]) kept[c].push_back(code);
+        return kept;
+    }
+    std::vector<std::tuple<double, std::size_t, std::int32_t>> ranked; // (-mean, feature, code)
+    ranked.reserve(static_cast<std::size_t>(n_pairs));
+    for (std::size_t c = 0; c < seen.size(); ++c)
+        for (const auto& [code, stats] : seen[c])
+            ranked.emplace_back(-stats.squared_norm_sum / static_cast<double>(stats.count), c, code);
+    std::sort(ranked.begin(), ranked.end());
+    ranked.resize(static_cast<std::size_t>(max_candidates));
+    for (const auto& [score, c, code] : ranked) kept[c].push_back(code);
+    for (auto& codes : kept) std::sort(codes.begin(), codes.end());
+    return kept;
+}
+
+} // namespace detail
+
+/// Bins a batch: thresholds from Generator over each numeric column of this batch (at most n_bins),
+/// categorical candidates as in detail::categorical_candidates. split_gradients (rows x n_outputs,
+/// row-major) are read only to rank categories.
+template <candidate_generator Generator>
+binned_matrix bin_batch(const feature_view& features, const float* split_gradients, index_t n_outputs, int n_bins,
+                        index_t max_categorical_candidates, int n_threads) {
+    binned_matrix binned;
+    binned.rows = features.rows();
+    binned.n_numeric = features.n_numeric();
+    binned.n_categorical = features.n_categorical();
+    const index_t rows = binned.rows;
+    const index_t n_features = binned.n_features();
+    binned.bins.resize(static_cast<std::size_t>(rows * n_features));
+    binned.thresholds.resize(static_cast<std::size_t>(binned.n_numeric));
+
+    parallel_for(0, binned.n_numeric, n_threads, [&](index_t f) {
+        std::vector<float> column(static_cast<std::size_t>(rows));
+        for (index_t i = 0; i < rows; ++i) column[static_cast<std::size_t>(i)] = features.numeric(i, f);
+        auto& thresholds = binned.thresholds[static_cast<std::size_t>(f)];
+        thresholds = Generator::thresholds(std::span<const float>(column), n_bins);
+        std::uint16_t* out = binned.bins.data() + f * rows;
+        for (index_t i = 0; i < rows; ++i) {
+            const float x = column[static_cast<std::size_t>(i)];
+            out[i] = static_cast<std::uint16_t>(std::lower_bound(thresholds.begin(), thresholds.end(), x) -
+                                                thresholds.begin());
+        }
+    });
+
+    binned.categories =
+        detail::categorical_candidates(features, split_gradients, n_outputs, max_categorical_candidates);
+    for (index_t c = 0; c < binned.n_categorical; ++c) {
+        auto& codes = binned.categories[static_cast<std::size_t>(c)];
+        if (codes.size() > static_cast<std::size_t>(k_max_bins)) codes.resize(static_cast<std::size_t>(k_max_bins));
+        std::uint16_t* out = binned.bins.data() + (binned.n_numeric + c) * rows;
+        for (index_t i = 0; i < rows; ++i) {
+            const auto found = std::lower_bound(codes.begin(), codes.end(), features.code(i, c));
+            const bool is_candidate = found != codes.end() && *found == features.code(i, c);
+            out[i] = is_candidate ? static_cast<std::uint16_t>(found - codes.begin() + 1) : 0;
+        }
+    }
+
+    binned.bin_offset.assign(static_cast<std::size_t>(n_features + 1), 0);
+    for (index_t f = 0; f < n_features; ++f) {
+        const index_t bins =
+            f < binned.n_numeric
+                ? static_cast<index_t>(binned.thresholds[static_cast<std::size_t>(f)].size()) + 1
+                : static_cast<index_t>(binned.categories[static_cast<std::size_t>(f - binned.n_numeric)].size()) + 1;
+        binned.bin_offset[static_cast<std::size_t>(f + 1)] = binned.bin_offset[static_cast<std::size_t>(f)] + bins;
+    }
+    return binned;
+}
+
+} // namespace gbrl

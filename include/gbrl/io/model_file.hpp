@@ -1,0 +1,160 @@
+#pragma once
+// Saving and loading ensembles as versioned JSON or CBOR (nlohmann's binary form of the same tree).
+//
+// A file is {"format": "gbrl-model", "version": 1, "checksum": "<hex>", "model": {...}}, where the
+// checksum is FNV-1a 64 over the CBOR encoding of "model". Loading checks the format, the version,
+// the checksum, that the file's learner, criterion, generator and leaf rule are the ensemble type's,
+// and then every array of the forest; any failure is a model_file_error. docs/file-format.md lists
+// the fields.
+
+#include "gbrl/boosting/ensemble.hpp"
+#include "gbrl/io/detail/checksum.hpp"
+#include "gbrl/io/detail/json_reading.hpp"
+#include "gbrl/io/forest_json.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace gbrl {
+
+inline constexpr int k_model_file_version = 1;
+inline constexpr const char* k_model_file_format = "gbrl-model";
+
+enum class file_format { json, cbor };
+
+namespace detail {
+
+inline std::string checksum_of(const nlohmann::json& model) {
+    const std::vector<std::uint8_t> bytes = nlohmann::json::to_cbor(model);
+    char text[17];
+    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(fnv1a64(bytes)));
+    return text;
+}
+
+inline nlohmann::json category_json(const category_dictionary& categories) {
+    nlohmann::json names = nlohmann::json::array();
+    for (int c = 0; c < categories.n_features(); ++c) names.push_back(categories.names(c));
+    return names;
+}
+
+} // namespace detail
+
+/// The whole file content of an ensemble as JSON.
+template <class Ensemble> nlohmann::json to_json_document(const Ensemble& model) {
+    nlohmann::json body = {
+        {"learner", Ensemble::learner_type::name},
+        {"criterion", Ensemble::criterion_type::name},
+        {"generator", Ensemble::generator_type::name},
+        {"leaf_rule", Ensemble::leaf_rule_type::name},
+        {"settings", model.settings()},
+        {"bias", std::vector<float>(model.bias().data(), model.bias().data() + model.bias().size())},
+        {"categories", detail::category_json(model.categories())},
+        {"forest", forest_to_json(model.forest())},
+    };
+    return {{"format", k_model_file_format},
+            {"version", k_model_file_version},
+            {"checksum", detail::checksum_of(body)},
+            {"model", std::move(body)}};
+}
+
+/// An ensemble from a file's JSON content; throws model_file_error on anything wrong.
+template <class Ensemble> Ensemble from_json_document(const nlohmann::json& document) {
+    using detail::read_field;
+    detail::require<model_file_error>(document.is_object(), "model file: the top level is not an object");
+    detail::require<model_file_error>(read_field<std::string>(document, "format") == k_model_file_format,
+                                      "model file: not a gbrl model (format \"",
+                                      read_field<std::string>(document, "format"), "\")");
+    const int version = read_field<int>(document, "version");
+    detail::require<model_file_error>(version == k_model_file_version, "model file: version ", version,
+                                      " is not supported (this build reads version ", k_model_file_version, ")");
+    const nlohmann::json& body = detail::field(document, "model");
+    detail::require<model_file_error>(read_field<std::string>(document, "checksum") == detail::checksum_of(body),
+                                      "model file: checksum mismatch; the file is damaged");
+
+    const auto expect = [&](const char* what, std::string_view wanted) {
+        const auto stored = read_field<std::string>(body, what);
+        detail::require<model_file_error>(stored == wanted, "model file: it holds a ", what, " \"", stored,
+                                          "\" but the ensemble type uses \"", wanted, "\"");
+    };
+    expect("learner", Ensemble::learner_type::name);
+    expect("criterion", Ensemble::criterion_type::name);
+    expect("generator", Ensemble::generator_type::name);
+    expect("leaf_rule", Ensemble::leaf_rule_type::name);
+
+    const auto settings = detail::read_exact<ensemble_settings>(body, "settings");
+    try {
+        settings.validate();
+    } catch (const error& failure) {
+        throw model_file_error(detail::concat("model file: invalid settings: ", failure.what()));
+    }
+    const auto bias = read_field<std::vector<float>>(body, "bias");
+    const auto names = read_field<std::vector<std::vector<std::string>>>(body, "categories");
+    try {
+        category_dictionary categories = category_dictionary::from_names(names);
+        detail::require<model_file_error>(categories.n_features() == settings.n_categorical,
+                                          "model file: ", categories.n_features(), " category tables for ",
+                                          settings.n_categorical, " categorical features");
+        std::vector<std::int32_t> counts;
+        for (int c = 0; c < categories.n_features(); ++c) counts.push_back(categories.size(c));
+        auto forest = forest_from_json<typename Ensemble::forest_type>(detail::field(body, "forest"),
+                                                                       settings.n_outputs, settings.n_numeric, counts);
+        const output_vector bias_vector =
+            Eigen::Map<const output_vector>(bias.data(), static_cast<index_t>(bias.size()));
+        return Ensemble(settings, bias_vector, std::move(categories), std::move(forest));
+    } catch (const model_file_error&) {
+        throw;
+    } catch (const error& failure) {
+        throw model_file_error(detail::concat("model file: ", failure.what()));
+    }
+}
+
+/// Writes the model to path through a temporary file in the same folder, renamed into place, so an
+/// interrupted save never leaves a half-written model under the final name.
+template <class Ensemble>
+void save(const Ensemble& model, const std::filesystem::path& path, file_format format = file_format::json) {
+    const nlohmann::json document = to_json_document(model);
+    std::filesystem::path temporary = path;
+    temporary += ".tmp";
+    {
+        std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+        detail::require<model_file_error>(out.good(), "cannot write model file ", temporary.string());
+        if (format == file_format::json) {
+            out << document.dump();
+        } else {
+            const std::vector<std::uint8_t> bytes = nlohmann::json::to_cbor(document);
+            out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+        }
+        out.flush();
+        detail::require<model_file_error>(out.good(), "writing model file ", temporary.string(), " failed");
+    }
+    std::error_code failure;
+    std::filesystem::rename(temporary, path, failure);
+    detail::require<model_file_error>(!failure, "cannot rename ", temporary.string(), " to ", path.string(), ": ",
+                                      failure.message());
+}
+
+/// Parses file bytes as JSON (text starting with '{') or CBOR; any parse failure is a model_file_error.
+inline nlohmann::json parse_model_bytes(const std::vector<std::uint8_t>& bytes) {
+    detail::require<model_file_error>(!bytes.empty(), "model file: the file is empty");
+    try {
+        if (bytes.front() == '{') return nlohmann::json::parse(bytes.begin(), bytes.end());
+        return nlohmann::json::from_cbor(bytes);
+    } catch (const nlohmann::json::exception& failure) {
+        throw model_file_error(detail::concat("model file: cannot parse: ", failure.what()));
+    }
+}
+
+/// Loads an ensemble of type Ensemble from a JSON or CBOR file (detected from its first byte).
+template <class Ensemble> Ensemble load(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    detail::require<model_file_error>(in.good(), "cannot open model file ", path.string());
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return from_json_document<Ensemble>(parse_model_bytes(bytes));
+}
+
+} // namespace gbrl

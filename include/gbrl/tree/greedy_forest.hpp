@@ -1,0 +1,133 @@
+#pragma once
+// Storage of greedy (depth-wise) trees: every tree's nodes in one flat array, in breadth-first order,
+// so children always follow their parent and prediction walks at most depth nodes.
+
+#include "gbrl/core/error.hpp"
+#include "gbrl/tree/detail/forest_checks.hpp"
+#include "gbrl/tree/split_condition.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace gbrl {
+
+/// A node: an inner node routes to children left and left + 1; a leaf (leaf >= 0) holds a leaf index.
+struct greedy_node {
+    split_condition condition;
+    std::int32_t left = -1; ///< index of the left child within the tree; the right child is left + 1
+    std::int32_t leaf = -1; ///< leaf index within the tree, or -1 for an inner node
+
+    [[nodiscard]] bool is_leaf() const { return leaf >= 0; }
+    friend bool operator==(const greedy_node&, const greedy_node&) = default;
+};
+
+/// One greedy tree as a learner returns it: nodes, and n_leaves x n_outputs leaf values, row-major.
+struct greedy_tree {
+    std::vector<greedy_node> nodes;
+    std::vector<float> leaf_values;
+};
+
+/// All trees of a greedy ensemble.
+class greedy_forest {
+  public:
+    greedy_forest() = default;
+    greedy_forest(index_t n_outputs, index_t n_numeric) : n_outputs_(n_outputs), n_numeric_(n_numeric) {}
+
+    [[nodiscard]] index_t n_trees() const { return static_cast<index_t>(node_begin_.size()) - 1; }
+    [[nodiscard]] index_t n_outputs() const { return n_outputs_; }
+    [[nodiscard]] index_t n_numeric() const { return n_numeric_; }
+    [[nodiscard]] const std::vector<greedy_node>& nodes() const { return nodes_; }
+    [[nodiscard]] const std::vector<float>& leaf_values() const { return leaf_values_; }
+    [[nodiscard]] const std::vector<index_t>& node_begin() const { return node_begin_; }
+    [[nodiscard]] const std::vector<index_t>& leaf_begin() const { return leaf_begin_; }
+
+    /// Appends a tree whose leaf values are already the final contributions.
+    void append(const greedy_tree& tree) {
+        nodes_.insert(nodes_.end(), tree.nodes.begin(), tree.nodes.end());
+        leaf_values_.insert(leaf_values_.end(), tree.leaf_values.begin(), tree.leaf_values.end());
+        node_begin_.push_back(static_cast<index_t>(nodes_.size()));
+        leaf_begin_.push_back(static_cast<index_t>(leaf_values_.size()));
+    }
+
+    /// The tree's leaf values (n_outputs floats) for one sample.
+    [[nodiscard]] const float* leaf(index_t tree, const float* numeric_row, const std::int32_t* code_row) const {
+        const greedy_node* root = nodes_.data() + node_begin_[static_cast<std::size_t>(tree)];
+        const auto n_numeric = static_cast<std::int32_t>(n_numeric_);
+        const greedy_node* node = root;
+        while (node->leaf < 0)
+            node = root + node->left + (node->condition.goes_right(numeric_row, code_row, n_numeric) ? 1 : 0);
+        return leaf_values_.data() + leaf_begin_[static_cast<std::size_t>(tree)] + node->leaf * n_outputs_;
+    }
+
+    /// Rebuilds a forest from saved arrays, checking that every tree is well formed: children after
+    /// their parent and inside the tree, leaf indices dense, features inside the model, categories
+    /// known, thresholds and leaf values finite, no path deeper than k_max_tree_depth.
+    static greedy_forest from_arrays(index_t n_outputs, index_t n_numeric,
+                                     const std::vector<std::int32_t>& category_counts, std::vector<greedy_node> nodes,
+                                     std::vector<float> leaf_values, std::vector<index_t> node_begin,
+                                     std::vector<index_t> leaf_begin);
+
+  private:
+    index_t n_outputs_ = 0;
+    index_t n_numeric_ = 0;
+    std::vector<greedy_node> nodes_;
+    std::vector<float> leaf_values_;
+    std::vector<index_t> node_begin_{0};
+    std::vector<index_t> leaf_begin_{0};
+};
+
+inline greedy_forest greedy_forest::from_arrays(index_t n_outputs, index_t n_numeric,
+                                                const std::vector<std::int32_t>& category_counts,
+                                                std::vector<greedy_node> nodes, std::vector<float> leaf_values,
+                                                std::vector<index_t> node_begin, std::vector<index_t> leaf_begin) {
+    detail::require<model_file_error>(node_begin.size() == leaf_begin.size(), "the forest has ", node_begin.size(),
+                                      " node offsets but ", leaf_begin.size(), " leaf offsets");
+    detail::check_offsets(node_begin, nodes.size(), "node");
+    detail::check_offsets(leaf_begin, leaf_values.size(), "leaf");
+    detail::check_leaf_values(leaf_values);
+    for (std::size_t t = 0; t + 1 < node_begin.size(); ++t) {
+        const auto tree = static_cast<index_t>(t);
+        const index_t n_nodes = node_begin[t + 1] - node_begin[t];
+        detail::require<model_file_error>(n_nodes > 0, "tree ", tree, " has no nodes");
+        std::vector<int> depth(static_cast<std::size_t>(n_nodes), 0);
+        std::vector<bool> reached(static_cast<std::size_t>(n_nodes), false);
+        reached[0] = true;
+        std::int32_t n_leaves = 0;
+        for (index_t k = 0; k < n_nodes; ++k) {
+            const greedy_node& node = nodes[static_cast<std::size_t>(node_begin[t] + k)];
+            detail::require<model_file_error>(reached[static_cast<std::size_t>(k)], "tree ", tree, " node ", k,
+                                              " is not reached from the root");
+            if (node.is_leaf()) {
+                detail::require<model_file_error>(node.leaf == n_leaves, "tree ", tree, " node ", k, " has leaf index ",
+                                                  node.leaf, ", expected ", n_leaves);
+                ++n_leaves;
+                continue;
+            }
+            detail::require<model_file_error>(node.leaf == -1, "tree ", tree, " node ", k, " has leaf index ",
+                                              node.leaf);
+            detail::check_condition(node.condition, n_numeric, category_counts, tree);
+            detail::require<model_file_error>(node.left > k && node.left + 1 < n_nodes, "tree ", tree, " node ", k,
+                                              " has children ", node.left, " and ", node.left + 1, " outside (", k,
+                                              ", ", n_nodes, ")");
+            for (const std::int32_t child : {node.left, node.left + 1}) {
+                detail::require<model_file_error>(!reached[static_cast<std::size_t>(child)], "tree ", tree, " node ",
+                                                  child, " has two parents");
+                reached[static_cast<std::size_t>(child)] = true;
+                depth[static_cast<std::size_t>(child)] = depth[static_cast<std::size_t>(k)] + 1;
+                detail::require<model_file_error>(depth[static_cast<std::size_t>(child)] <= k_max_tree_depth, "tree ",
+                                                  tree, " is deeper than ", k_max_tree_depth);
+            }
+        }
+        detail::require<model_file_error>(leaf_begin[t + 1] - leaf_begin[t] == n_leaves * n_outputs, "tree ", tree,
+                                          " has ", n_leaves, " leaves but ", leaf_begin[t + 1] - leaf_begin[t],
+                                          " leaf values for ", n_outputs, " outputs");
+    }
+    greedy_forest forest(n_outputs, n_numeric);
+    forest.nodes_ = std::move(nodes);
+    forest.leaf_values_ = std::move(leaf_values);
+    forest.node_begin_ = std::move(node_begin);
+    forest.leaf_begin_ = std::move(leaf_begin);
+    return forest;
+}
+
+} // namespace gbrl

@@ -1,0 +1,97 @@
+#pragma once
+// Storage of oblivious (symmetric) trees: one condition per level and 2^depth leaves per tree. The
+// leaf index is the bit string of the decisions, root as the most significant bit, built without
+// branches.
+
+#include "gbrl/core/error.hpp"
+#include "gbrl/tree/detail/forest_checks.hpp"
+#include "gbrl/tree/split_condition.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace gbrl {
+
+/// One oblivious tree as a learner returns it: its level conditions, and 2^levels x n_outputs leaf
+/// values, row-major.
+struct oblivious_tree {
+    std::vector<split_condition> levels;
+    std::vector<float> leaf_values;
+};
+
+/// All trees of an oblivious ensemble.
+class oblivious_forest {
+  public:
+    oblivious_forest() = default;
+    oblivious_forest(index_t n_outputs, index_t n_numeric) : n_outputs_(n_outputs), n_numeric_(n_numeric) {}
+
+    [[nodiscard]] index_t n_trees() const { return static_cast<index_t>(level_begin_.size()) - 1; }
+    [[nodiscard]] index_t n_outputs() const { return n_outputs_; }
+    [[nodiscard]] index_t n_numeric() const { return n_numeric_; }
+    [[nodiscard]] const std::vector<split_condition>& conditions() const { return conditions_; }
+    [[nodiscard]] const std::vector<float>& leaf_values() const { return leaf_values_; }
+    [[nodiscard]] const std::vector<index_t>& level_begin() const { return level_begin_; }
+    [[nodiscard]] index_t depth(index_t tree) const {
+        return level_begin_[static_cast<std::size_t>(tree + 1)] - level_begin_[static_cast<std::size_t>(tree)];
+    }
+    [[nodiscard]] const std::vector<index_t>& leaf_begin() const { return leaf_begin_; }
+
+    void append(const oblivious_tree& tree) {
+        conditions_.insert(conditions_.end(), tree.levels.begin(), tree.levels.end());
+        leaf_values_.insert(leaf_values_.end(), tree.leaf_values.begin(), tree.leaf_values.end());
+        level_begin_.push_back(static_cast<index_t>(conditions_.size()));
+        leaf_begin_.push_back(static_cast<index_t>(leaf_values_.size()));
+    }
+
+    [[nodiscard]] const float* leaf(index_t tree, const float* numeric_row, const std::int32_t* code_row) const {
+        const auto t = static_cast<std::size_t>(tree);
+        const split_condition* level = conditions_.data() + level_begin_[t];
+        const index_t depth = level_begin_[t + 1] - level_begin_[t];
+        const auto n_numeric = static_cast<std::int32_t>(n_numeric_);
+        index_t index = 0;
+        for (index_t l = 0; l < depth; ++l)
+            index = (index << 1) | static_cast<index_t>(level[l].goes_right(numeric_row, code_row, n_numeric));
+        return leaf_values_.data() + leaf_begin_[t] + index * n_outputs_;
+    }
+
+    /// Rebuilds a forest from saved arrays, checking every condition and that each tree of depth d has
+    /// 2^d leaves.
+    static oblivious_forest from_arrays(index_t n_outputs, index_t n_numeric,
+                                        const std::vector<std::int32_t>& category_counts,
+                                        std::vector<split_condition> conditions, std::vector<float> leaf_values,
+                                        std::vector<index_t> level_begin, std::vector<index_t> leaf_begin) {
+        detail::require<model_file_error>(level_begin.size() == leaf_begin.size(), "the forest has ",
+                                          level_begin.size(), " level offsets but ", leaf_begin.size(),
+                                          " leaf offsets");
+        detail::check_offsets(level_begin, conditions.size(), "level");
+        detail::check_offsets(leaf_begin, leaf_values.size(), "leaf");
+        detail::check_leaf_values(leaf_values);
+        for (std::size_t t = 0; t + 1 < level_begin.size(); ++t) {
+            const auto tree = static_cast<index_t>(t);
+            const index_t depth = level_begin[t + 1] - level_begin[t];
+            detail::require<model_file_error>(depth <= k_max_tree_depth, "tree ", tree, " has ", depth, " levels");
+            for (index_t l = level_begin[t]; l < level_begin[t + 1]; ++l)
+                detail::check_condition(conditions[static_cast<std::size_t>(l)], n_numeric, category_counts, tree);
+            detail::require<model_file_error>(leaf_begin[t + 1] - leaf_begin[t] == (index_t{1} << depth) * n_outputs,
+                                              "tree ", tree, " of depth ", depth, " has ",
+                                              leaf_begin[t + 1] - leaf_begin[t], " leaf values, expected ",
+                                              (index_t{1} << depth) * n_outputs);
+        }
+        oblivious_forest forest(n_outputs, n_numeric);
+        forest.conditions_ = std::move(conditions);
+        forest.leaf_values_ = std::move(leaf_values);
+        forest.level_begin_ = std::move(level_begin);
+        forest.leaf_begin_ = std::move(leaf_begin);
+        return forest;
+    }
+
+  private:
+    index_t n_outputs_ = 0;
+    index_t n_numeric_ = 0;
+    std::vector<split_condition> conditions_;
+    std::vector<float> leaf_values_;
+    std::vector<index_t> level_begin_{0};
+    std::vector<index_t> leaf_begin_{0};
+};
+
+} // namespace gbrl
