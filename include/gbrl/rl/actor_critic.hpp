@@ -1,0 +1,199 @@
+#pragma once
+// Actor-critic models made of tree ensembles: the policy outputs (logits or Gaussian means) and the
+// value, either as slices of one ensemble or as two ensembles.
+
+#include "gbrl/boosting/ensemble.hpp"
+#include "gbrl/rl/gradient_clipping.hpp"
+
+#include <nlohmann/json.hpp>
+#include <span>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace gbrl::rl {
+
+/// Settings shared by both actor-critic layouts.
+struct actor_critic_settings {
+    int n_numeric = 0;
+    int n_categorical = 0;
+    int n_policy_outputs = 1;
+    tree_settings tree;
+    lr_schedule policy_lr{schedule_kind::constant, 0.1, 0.1, 0};
+    lr_schedule value_lr{schedule_kind::constant, 0.01, 0.01, 0};
+    double max_policy_grad_norm = 0; ///< 0: no clipping
+    double max_value_grad_norm = 0;  ///< 0: no clipping
+    int n_threads = 0;
+};
+
+/// The outputs of an actor-critic for a set of samples: policy parameters and values.
+struct actor_critic_outputs {
+    row_matrix policy;        ///< N x n_policy_outputs
+    std::vector<float> value; ///< N
+};
+
+/// One ensemble with D = policy outputs + 1; the policy and value gradients are concatenated and one
+/// tree is fit on both, with a learning rate per slice (the paper's shared actor-critic).
+/// \tparam Ensemble an ensemble<...> type.
+template <class Ensemble> class shared_actor_critic {
+  public:
+    static constexpr std::string_view name = "shared";
+    using ensemble_type = Ensemble;
+    struct cache_type {
+        prediction_cache outputs;
+    };
+
+    explicit shared_actor_critic(const actor_critic_settings& settings)
+        : settings_(settings), model_(ensemble_settings_of(settings)) {}
+    shared_actor_critic(const actor_critic_settings& settings, Ensemble model)
+        : settings_(settings), model_(std::move(model)) {
+        detail::require<shape_error>(model_.n_outputs() == settings.n_policy_outputs + 1,
+                                     "a shared actor-critic ensemble needs ", settings.n_policy_outputs + 1,
+                                     " outputs, this one has ", model_.n_outputs());
+    }
+
+    [[nodiscard]] int n_policy_outputs() const { return settings_.n_policy_outputs; }
+    [[nodiscard]] index_t n_trees() const { return model_.n_trees(); }
+    [[nodiscard]] const Ensemble& ensemble() const { return model_; }
+
+    [[nodiscard]] row_matrix predict_raw(const matrix_cref& numeric) const { return model_.predict(numeric); }
+    [[nodiscard]] actor_critic_outputs predict(const matrix_cref& numeric) const { return split(predict_raw(numeric)); }
+
+    /// A cache from outputs predicted by this model in its current state (saves a second predict).
+    [[nodiscard]] cache_type adopt_cache(const row_matrix& numeric, const row_matrix& raw_outputs) const {
+        return {prediction_cache(numeric, code_matrix(numeric.rows(), 0), raw_outputs, model_.n_trees())};
+    }
+    void update(cache_type& cache) const { model_.update(cache.outputs); }
+    [[nodiscard]] actor_critic_outputs gather(const cache_type& cache, std::span<const std::int32_t> rows) const {
+        return split(gather_rows(cache.outputs.predictions(), rows));
+    }
+
+    /// Adds one tree fit on [policy gradients, value gradients] after per-slice clipping.
+    void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
+        clip_rows(policy_gradients, settings_.max_policy_grad_norm);
+        clip_values(value_gradients, settings_.max_value_grad_norm);
+        row_matrix gradients(policy_gradients.rows(), policy_gradients.cols() + 1);
+        gradients.leftCols(policy_gradients.cols()) = policy_gradients;
+        for (index_t i = 0; i < gradients.rows(); ++i)
+            gradients(i, policy_gradients.cols()) = value_gradients[static_cast<std::size_t>(i)];
+        model_.step(numeric, gradients);
+    }
+
+  private:
+    static ensemble_settings ensemble_settings_of(const actor_critic_settings& s) {
+        ensemble_settings e;
+        e.n_outputs = s.n_policy_outputs + 1;
+        e.n_numeric = s.n_numeric;
+        e.n_categorical = s.n_categorical;
+        e.tree = s.tree;
+        e.learning_rates = {{0, s.n_policy_outputs, s.policy_lr},
+                            {s.n_policy_outputs, s.n_policy_outputs + 1, s.value_lr}};
+        e.n_threads = s.n_threads;
+        return e;
+    }
+    [[nodiscard]] actor_critic_outputs split(const row_matrix& raw) const {
+        const int p = settings_.n_policy_outputs;
+        actor_critic_outputs out{raw.leftCols(p), std::vector<float>(static_cast<std::size_t>(raw.rows()))};
+        for (index_t i = 0; i < raw.rows(); ++i) out.value[static_cast<std::size_t>(i)] = raw(i, p);
+        return out;
+    }
+    static row_matrix gather_rows(const row_matrix& all, std::span<const std::int32_t> rows) {
+        row_matrix out(static_cast<index_t>(rows.size()), all.cols());
+        for (std::size_t k = 0; k < rows.size(); ++k) out.row(static_cast<index_t>(k)) = all.row(rows[k]);
+        return out;
+    }
+
+    actor_critic_settings settings_;
+    Ensemble model_;
+};
+
+/// Two ensembles, one for the policy outputs and one for the value, each fit on its own gradients
+/// with its own learning rate (the paper's separate actor-critic).
+/// \tparam Ensemble an ensemble<...> type.
+template <class Ensemble> class separate_actor_critic {
+  public:
+    static constexpr std::string_view name = "separate";
+    using ensemble_type = Ensemble;
+    struct cache_type {
+        prediction_cache policy;
+        prediction_cache value;
+    };
+
+    explicit separate_actor_critic(const actor_critic_settings& settings)
+        : settings_(settings), policy_(settings_of(settings, settings.n_policy_outputs, settings.policy_lr)),
+          value_(settings_of(settings, 1, settings.value_lr)) {}
+    separate_actor_critic(const actor_critic_settings& settings, Ensemble policy, Ensemble value)
+        : settings_(settings), policy_(std::move(policy)), value_(std::move(value)) {
+        detail::require<shape_error>(policy_.n_outputs() == settings.n_policy_outputs && value_.n_outputs() == 1,
+                                     "separate actor-critic ensembles need ", settings.n_policy_outputs,
+                                     " and 1 outputs");
+    }
+
+    [[nodiscard]] int n_policy_outputs() const { return settings_.n_policy_outputs; }
+    [[nodiscard]] index_t n_trees() const { return policy_.n_trees() + value_.n_trees(); }
+    [[nodiscard]] const Ensemble& policy_ensemble() const { return policy_; }
+    [[nodiscard]] const Ensemble& value_ensemble() const { return value_; }
+
+    /// [policy outputs, value], N x (P + 1).
+    [[nodiscard]] row_matrix predict_raw(const matrix_cref& numeric) const {
+        row_matrix out(numeric.rows(), settings_.n_policy_outputs + 1);
+        out.leftCols(settings_.n_policy_outputs) = policy_.predict(numeric);
+        out.rightCols(1) = value_.predict(numeric);
+        return out;
+    }
+    [[nodiscard]] actor_critic_outputs predict(const matrix_cref& numeric) const {
+        const row_matrix raw = predict_raw(numeric);
+        return {raw.leftCols(settings_.n_policy_outputs), column_of(raw, settings_.n_policy_outputs)};
+    }
+    [[nodiscard]] cache_type adopt_cache(const row_matrix& numeric, const row_matrix& raw_outputs) const {
+        const code_matrix none(numeric.rows(), 0);
+        return {prediction_cache(numeric, none, raw_outputs.leftCols(settings_.n_policy_outputs), policy_.n_trees()),
+                prediction_cache(numeric, none, raw_outputs.rightCols(1), value_.n_trees())};
+    }
+    void update(cache_type& cache) const {
+        policy_.update(cache.policy);
+        value_.update(cache.value);
+    }
+    [[nodiscard]] actor_critic_outputs gather(const cache_type& cache, std::span<const std::int32_t> rows) const {
+        actor_critic_outputs out{row_matrix(static_cast<index_t>(rows.size()), settings_.n_policy_outputs),
+                                 std::vector<float>(rows.size())};
+        for (std::size_t k = 0; k < rows.size(); ++k) {
+            out.policy.row(static_cast<index_t>(k)) = cache.policy.predictions().row(rows[k]);
+            out.value[k] = cache.value.predictions()(rows[k], 0);
+        }
+        return out;
+    }
+
+    /// Adds one tree to each ensemble, each fit on its own clipped gradients.
+    void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
+        clip_rows(policy_gradients, settings_.max_policy_grad_norm);
+        clip_values(value_gradients, settings_.max_value_grad_norm);
+        policy_.step(numeric, policy_gradients);
+        const Eigen::Map<const row_matrix> value_matrix(value_gradients.data(),
+                                                        static_cast<index_t>(value_gradients.size()), 1);
+        value_.step(numeric, value_matrix);
+    }
+
+  private:
+    static ensemble_settings settings_of(const actor_critic_settings& s, int n_outputs, const lr_schedule& lr) {
+        ensemble_settings e;
+        e.n_outputs = n_outputs;
+        e.n_numeric = s.n_numeric;
+        e.n_categorical = s.n_categorical;
+        e.tree = s.tree;
+        e.learning_rates = {{0, n_outputs, lr}};
+        e.n_threads = s.n_threads;
+        return e;
+    }
+    static std::vector<float> column_of(const row_matrix& raw, index_t column) {
+        std::vector<float> out(static_cast<std::size_t>(raw.rows()));
+        for (index_t i = 0; i < raw.rows(); ++i) out[static_cast<std::size_t>(i)] = raw(i, column);
+        return out;
+    }
+
+    actor_critic_settings settings_;
+    Ensemble policy_;
+    Ensemble value_;
+};
+
+} // namespace gbrl::rl

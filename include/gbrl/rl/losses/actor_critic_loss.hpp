@@ -1,0 +1,96 @@
+#pragma once
+// The actor-critic loss concept and the one routine that turns any such loss into per-sample
+// gradients.
+//
+// A loss is a sum over samples of policy_term(log_prob) + vf_coef * value_term(V) - ent_coef *
+// entropy. A loss policy supplies the two per-sample terms with their derivatives; everything
+// else (distribution derivatives, entropy, log_std, statistics) is shared here, so PPO and A2C
+// differ only where their formulas differ.
+
+#include "gbrl/rl/distributions/diag_gaussian.hpp"
+#include "gbrl/rl/distributions/distribution.hpp"
+#include "gbrl/rl/losses/loss_batch.hpp"
+
+#include <cmath>
+#include <concepts>
+#include <string_view>
+#include <type_traits>
+#include <vector>
+
+namespace gbrl::rl {
+
+/// A per-sample term and its derivative with respect to its argument.
+struct term {
+    double loss = 0;
+    double derivative = 0;
+};
+
+/// One sample's policy term, with what the statistics need.
+struct policy_term_result {
+    term value;
+    double ratio = 1;
+    bool clipped = false;
+};
+
+template <class L>
+concept actor_critic_loss = requires(const L& loss, double x) {
+    { L::name } -> std::convertible_to<std::string_view>;
+    { loss.policy_term(x, x, x) } -> std::same_as<policy_term_result>; ///< (log_prob, old_log_prob, advantage)
+    { loss.value_term(x, x, x) } -> std::same_as<term>;                ///< (value, old_value, return)
+    { loss.ent_coef } -> std::convertible_to<double>;
+    { loss.vf_coef } -> std::convertible_to<double>;
+};
+
+/// Per-sample gradients of the loss for a minibatch (see loss_gradients).
+template <actor_critic_loss Loss, distribution Dist>
+loss_gradients compute_loss_gradients(const Loss& loss, const Dist& dist, const loss_batch& batch) {
+    const auto n = static_cast<index_t>(batch.values.size());
+    const int n_params = dist.n_params();
+    constexpr bool k_gaussian = std::is_same_v<Dist, diag_gaussian>;
+    loss_gradients out;
+    out.policy.resize(n, n_params);
+    out.value.resize(static_cast<std::size_t>(n));
+    if constexpr (k_gaussian) out.log_std.assign(static_cast<std::size_t>(dist.action_dim()), 0.0);
+    std::vector<double> d_log_prob(static_cast<std::size_t>(n_params));
+    std::vector<double> d_entropy(static_cast<std::size_t>(n_params));
+    std::vector<double> d_log_std(static_cast<std::size_t>(dist.action_dim()));
+    loss_statistics& stats = out.statistics;
+
+    for (index_t i = 0; i < n; ++i) {
+        const auto s = static_cast<std::size_t>(i);
+        const float* params = batch.policy_params.row(i).data();
+        const float* action = batch.actions.row(i).data();
+        const double log_prob = dist.log_prob(params, action);
+        const policy_term_result policy = loss.policy_term(log_prob, batch.old_log_probs[s], batch.advantages[s]);
+        const term value = loss.value_term(batch.values[s], batch.old_values[s], batch.returns[s]);
+        const double entropy = dist.entropy(params);
+
+        dist.log_prob_gradient(params, action, d_log_prob.data());
+        dist.entropy_gradient(params, d_entropy.data());
+        for (int k = 0; k < n_params; ++k)
+            out.policy(i, k) = static_cast<float>(policy.value.derivative * d_log_prob[static_cast<std::size_t>(k)] -
+                                                  loss.ent_coef * d_entropy[static_cast<std::size_t>(k)]);
+        out.value[s] = static_cast<float>(loss.vf_coef * value.derivative);
+        if constexpr (k_gaussian) {
+            // d entropy / d log_std_k = 1 for every k.
+            dist.log_prob_log_std_gradient(params, action, d_log_std.data());
+            for (std::size_t k = 0; k < d_log_std.size(); ++k)
+                out.log_std[k] += (policy.value.derivative * d_log_std[k] - loss.ent_coef) / static_cast<double>(n);
+        }
+
+        stats.policy_loss += policy.value.loss;
+        stats.value_loss += value.loss;
+        stats.entropy_loss -= entropy;
+        stats.approx_kl += (policy.ratio - 1) - std::log(policy.ratio);
+        stats.clip_fraction += policy.clipped ? 1.0 : 0.0;
+    }
+    const double scale = n > 0 ? 1.0 / static_cast<double>(n) : 0.0;
+    stats.policy_loss *= scale;
+    stats.value_loss *= scale;
+    stats.entropy_loss *= scale;
+    stats.approx_kl *= scale;
+    stats.clip_fraction *= scale;
+    return out;
+}
+
+} // namespace gbrl::rl
