@@ -75,10 +75,11 @@ class categorical {
         return top + std::log(sum);
     }
     [[nodiscard]] int index_of(const float* action) const {
-        const auto k = static_cast<int>(action[0]);
-        detail::require(k >= 0 && k < n_actions_ && static_cast<float>(k) == action[0], "action ", action[0],
+        // Range-checked as a float first: converting NaN or a float beyond int's range is undefined.
+        const float a = action[0];
+        detail::require(a >= 0 && a < static_cast<float>(n_actions_) && std::floor(a) == a, "action ", a,
                         " is not one of the ", n_actions_, " discrete actions");
-        return k;
+        return static_cast<int>(a);
     }
 
     int n_actions_;

@@ -1,0 +1,10 @@
+// One learner and criterion of gbrl_train, in its own translation unit so builds run in parallel.
+#include "training_run.hpp"
+
+namespace gbrl_train {
+
+int run_oblivious_cosine(const gbrl::rl::on_policy_config& config, const run_options& options) {
+    return run_with<gbrl::ensemble<gbrl::oblivious<gbrl::cosine>>>(config, options);
+}
+
+} // namespace gbrl_train

@@ -1,0 +1,144 @@
+#pragma once
+// The body of a gbrl_train run for one learner type: turns the run-time names in the config into
+// the environment, distribution, loss and actor-critic types (once, here), trains, and writes the
+// run folder.
+
+#include "progress_printer.hpp"
+#include "run_options.hpp"
+
+#include <gbrl/gbrl.hpp>
+#include <gbrl/rl/actor_critic.hpp>
+#include <gbrl/rl/distributions/categorical.hpp>
+#include <gbrl/rl/distributions/diag_gaussian.hpp>
+#include <gbrl/rl/envs/registry.hpp>
+#include <gbrl/rl/envs/time_limit.hpp>
+#include <gbrl/rl/losses/a2c.hpp>
+#include <gbrl/rl/losses/ppo.hpp>
+#include <gbrl/rl/trainers/checkpoint.hpp>
+#include <gbrl/rl/trainers/on_policy_trainer.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <type_traits>
+
+namespace gbrl_train {
+
+inline gbrl::rl::actor_critic_settings actor_critic_settings_of(const gbrl::rl::on_policy_config& c, int n_numeric,
+                                                                int n_policy_outputs) {
+    gbrl::rl::actor_critic_settings s;
+    s.n_numeric = n_numeric;
+    s.n_policy_outputs = n_policy_outputs;
+    s.tree.max_depth = c.max_depth;
+    s.tree.n_bins = c.n_bins;
+    s.policy_lr = {gbrl::schedule_kind::constant, c.policy_lr, c.policy_lr, 0};
+    s.value_lr = {gbrl::schedule_kind::constant, c.value_lr, c.value_lr, 0};
+    s.max_policy_grad_norm = c.max_policy_grad_norm;
+    s.max_value_grad_norm = c.max_value_grad_norm;
+    s.n_threads = c.n_threads;
+    return s;
+}
+
+template <class Trainer, class Env>
+int train_and_record(Trainer& trainer, const Env& prototype, const run_options& options) {
+    const auto& config = trainer.config();
+    const auto& out = options.out;
+    progress_printer printer(config.total_steps, options.quiet);
+    std::ofstream csv(out / "progress.csv", options.resume ? std::ios::app : std::ios::trunc);
+    if (!options.resume) csv << gbrl::rl::k_progress_csv_header << '\n';
+    const auto start = std::chrono::steady_clock::now();
+    long long next_checkpoint = config.checkpoint_interval > 0 ? trainer.steps() + config.checkpoint_interval : -1;
+
+    trainer.train(
+        [&](const gbrl::rl::progress_record& record) {
+            printer.line(record);
+            csv << gbrl::rl::to_csv_row(record) << '\n' << std::flush;
+        },
+        [&] {
+            printer.bar(trainer.steps(),
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+            if (next_checkpoint > 0 && trainer.steps() >= next_checkpoint) {
+                gbrl::rl::save_checkpoint(trainer, out / "checkpoint");
+                next_checkpoint += config.checkpoint_interval;
+            }
+        });
+    printer.clear_bar();
+    gbrl::rl::save_checkpoint(trainer, out / "checkpoint");
+    const std::string title =
+        config.env + " " + config.algo + " (" + config.actor_critic + ", seed " + std::to_string(config.seed) + ")";
+    gbrl::rl::write_learning_curve_svg(out / "curve.svg", trainer.history(), title);
+
+    nlohmann::json summary;
+    const auto& last = trainer.history().back();
+    summary["steps"] = trainer.steps();
+    summary["seconds"] = trainer.seconds();
+    summary["steps_per_second"] = static_cast<double>(trainer.steps()) / trainer.seconds();
+    summary["mean_return_last_100"] = last.mean_return;
+    summary["trees"] = last.trees;
+    if (options.eval_episodes > 0) {
+        const auto evaluation = trainer.evaluate(options.eval_episodes, config.seed + 1000003, prototype);
+        summary["eval_mean_return"] = evaluation.mean_return;
+        summary["eval_std_return"] = evaluation.std_return;
+        summary["eval_episodes"] = evaluation.episodes;
+        if (!options.quiet)
+            std::printf("evaluation over %d episodes (mode action): return %.2f +- %.2f, length %.1f\n",
+                        evaluation.episodes, evaluation.mean_return, evaluation.std_return, evaluation.mean_length);
+    }
+    std::ofstream(out / "summary.json") << summary.dump(2) << '\n';
+    if (!options.quiet)
+        std::printf("done: %lld steps in %.1f s (%.0f steps/s), %lld trees, mean return of the last 100 episodes "
+                    "%.2f; results in %s\n",
+                    trainer.steps(), trainer.seconds(), static_cast<double>(trainer.steps()) / trainer.seconds(),
+                    static_cast<long long>(last.trees), last.mean_return, out.string().c_str());
+    return 0;
+}
+
+/// Dispatches environment, algorithm and actor-critic layout for one ensemble type.
+template <class Ensemble> int run_with(const gbrl::rl::on_policy_config& config, const run_options& options) {
+    return gbrl::visit_environment(config.env, [&]<class Raw>(std::type_identity<Raw>) -> int {
+        using Env = gbrl::time_limit<Raw>;
+        const Env prototype{};
+        const auto dispatch_loss = [&](auto dist) -> int {
+            using Dist = decltype(dist);
+            const auto dispatch_model = [&](auto loss) -> int {
+                using Loss = decltype(loss);
+                const int n_numeric = static_cast<int>(prototype.observation_space().size());
+                const auto settings = actor_critic_settings_of(config, n_numeric, dist.n_params());
+                const auto run = [&]<class ActorCritic>(std::type_identity<ActorCritic>) -> int {
+                    using Trainer = gbrl::rl::on_policy_trainer<ActorCritic, Dist, Loss, Env>;
+                    Trainer trainer = options.resume
+                                          ? gbrl::rl::load_checkpoint<Trainer>(options.out / "checkpoint", config,
+                                                                               settings, dist, loss, prototype)
+                                          : Trainer(config, ActorCritic(settings), dist, loss, prototype);
+                    trainer.set_total_steps(config.total_steps);
+                    return train_and_record(trainer, prototype, options);
+                };
+                if (config.actor_critic == "shared")
+                    return run(std::type_identity<gbrl::rl::shared_actor_critic<Ensemble>>{});
+                return run(std::type_identity<gbrl::rl::separate_actor_critic<Ensemble>>{});
+            };
+            if (config.algo == "ppo") {
+                gbrl::rl::ppo loss;
+                loss.clip_range = config.clip_range;
+                loss.clip_range_vf = config.clip_range_vf;
+                loss.ent_coef = config.ent_coef;
+                loss.vf_coef = config.vf_coef;
+                loss.validate();
+                return dispatch_model(loss);
+            }
+            gbrl::rl::a2c loss;
+            loss.ent_coef = config.ent_coef;
+            loss.vf_coef = config.vf_coef;
+            loss.validate();
+            return dispatch_model(loss);
+        };
+        if constexpr (gbrl::has_discrete_actions<Env>)
+            return dispatch_loss(gbrl::rl::categorical(static_cast<int>(prototype.action_space().n)));
+        else
+            return dispatch_loss(
+                gbrl::rl::diag_gaussian(static_cast<int>(prototype.action_space().size()), config.log_std_init));
+    });
+}
+
+} // namespace gbrl_train

@@ -1,0 +1,147 @@
+#pragma once
+// The environment concept: what the vectorised environment, the wrappers and the trainers ask of an
+// environment type.
+//
+// An environment is a plain value type that owns its state and its random generator:
+//
+//     gbrl::cartpole env;
+//     auto obs = env.reset(42);               // a new episode, reset distribution seeded with 42
+//     auto r = env.step(1);                   // r.observation, r.reward, r.terminated, r.truncated
+//     env.set_state({0.0, 0.0, 0.05, 0.0});   // a new episode from a given internal state
+//
+// Observations are std::array<float, N>: Gymnasium computes in double and returns float32, and so do
+// we. Rewards are double, as Gymnasium's Python floats. Discrete actions are int; box actions are
+// std::array<float, N>, the dtype of Gymnasium's Box (steps accept any std::span<const float>, so a wrong
+// length is caught at run time); the dynamics use the float action promoted to double, as Gymnasium does
+// with NumPy 1.x when it is given a float32 action.
+//
+// We are stricter than Gymnasium, which only warns: step() before the first reset()/set_state(), step()
+// after the episode ended, and an action outside the action space (a discrete index out of range, a box
+// action of the wrong length or with a NaN or infinite component) throw gbrl::value_error. Box actions
+// outside the bounds are clipped by the environments that clip them in Gymnasium.
+
+#include "gbrl/core/error.hpp"
+#include "gbrl/core/rng.hpp"
+#include "gbrl/rl/envs/spaces.hpp"
+
+#include <array>
+#include <cmath>
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string_view>
+#include <type_traits>
+#include <utility>
+
+namespace gbrl {
+
+/// What one step returns: Gymnasium's (observation, reward, terminated, truncated) without the info.
+template <class Observation> struct step_result {
+    Observation observation{};
+    double reward = 0;
+    /// The task ended (the pole fell, the car reached the flag): the final state has no future value.
+    bool terminated = false;
+    /// The episode was cut short from outside (a time limit): the final state still has a future value.
+    bool truncated = false;
+};
+
+namespace detail {
+
+template <class T> struct is_float_array : std::false_type {};
+template <std::size_t N> struct is_float_array<std::array<float, N>> : std::true_type {};
+
+template <class T> struct is_double_array : std::false_type {};
+template <std::size_t N> struct is_double_array<std::array<double, N>> : std::true_type {};
+
+} // namespace detail
+
+/// Observation types: a fixed number of floats.
+template <class T>
+concept observation = detail::is_float_array<T>::value;
+
+/// An environment with Gymnasium's reset/step interface, a settable internal state and spaces.
+///
+/// - `E::k_id`: the Gymnasium id ("CartPole-v1").
+/// - `E::action_type`: int when action_space() is a discrete_space, std::array<float, N> for a box.
+/// - `E::state_type`: the internal state (std::array<double, N>), the one Gymnasium keeps in `state`.
+/// - `reset(seed)` reseeds the environment's generator and starts an episode; `reset()` starts one from
+///   the generator's current stream (as Gymnasium's reset(seed=None)).
+/// - `set_state(state)` starts an episode from the given internal state and returns its observation.
+template <class E>
+concept environment = std::copy_constructible<E> && observation<typename E::observation_type> &&
+    detail::is_double_array<typename E::state_type>::value &&
+    requires(E& env, const E& cenv, std::uint64_t seed, const typename E::action_type& action,
+             const typename E::state_type& state) {
+    { E::k_id } -> std::convertible_to<std::string_view>;
+    { cenv.observation_space() } -> std::same_as<box_space>;
+    requires std::same_as<decltype(cenv.action_space()), discrete_space> ||
+        std::same_as<decltype(cenv.action_space()), box_space>;
+    { env.reset(seed) } -> std::same_as<typename E::observation_type>;
+    { env.reset() } -> std::same_as<typename E::observation_type>;
+    { env.step(action) } -> std::same_as<step_result<typename E::observation_type>>;
+    { cenv.state() } -> std::convertible_to<typename E::state_type>;
+    { env.set_state(state) } -> std::same_as<typename E::observation_type>;
+};
+
+/// True for environments whose action space is a discrete_space.
+template <environment E>
+inline constexpr bool has_discrete_actions =
+    std::same_as<decltype(std::declval<const E&>().action_space()), discrete_space>;
+
+/// Number of observation components of E.
+template <environment E> inline constexpr index_t observation_size = std::tuple_size_v<typename E::observation_type>;
+
+namespace detail {
+
+/// Where an environment is in its episode; only a running episode may step.
+enum class episode_phase { not_started, running, finished };
+
+inline void require_running(episode_phase phase, std::string_view id) {
+    require(phase != episode_phase::not_started, id, ": step() called before reset() or set_state()");
+    require(phase != episode_phase::finished, id,
+            ": step() called on a finished episode (terminated or truncated); call reset() first");
+}
+
+inline void check_action(const discrete_space& space, index_t action, std::string_view id) {
+    require(space.contains(action), id, ": action ", action, " is outside the action space {0, ..., ", space.n - 1,
+            "}");
+}
+
+/// Box actions must have the right length and finite components; bounds are the environment's
+/// business (Gymnasium's environments clip them).
+inline void check_action(const box_space& space, std::span<const float> action, std::string_view id) {
+    require(static_cast<index_t>(action.size()) == space.size(), id, ": an action has ", space.size(),
+            " components, got ", action.size());
+    for (std::size_t i = 0; i < action.size(); ++i)
+        require(std::isfinite(action[i]), id, ": action component ", i, " is not finite (", action[i], ")");
+}
+
+template <std::size_t N> inline void check_state(const std::array<double, N>& state, std::string_view id) {
+    for (std::size_t i = 0; i < N; ++i)
+        require(std::isfinite(state[i]), id, ": state component ", i, " is not finite (", state[i], ")");
+}
+
+/// Gymnasium's np.array(values, dtype=np.float32): round each double to the nearest float.
+template <std::size_t N> [[nodiscard]] std::array<float, N> to_float(const std::array<double, N>& values) {
+    std::array<float, N> out{};
+    for (std::size_t i = 0; i < N; ++i) out[i] = static_cast<float>(values[i]);
+    return out;
+}
+
+/// numpy's (and Python's) floating remainder: the result has the sign of the divisor.
+inline double python_mod(double a, double b) {
+    double mod = std::fmod(a, b);
+    if (mod != 0) {
+        if ((b < 0) != (mod < 0)) mod += b;
+    } else {
+        mod = std::copysign(0.0, b);
+    }
+    return mod;
+}
+
+/// numpy's Generator.uniform(low, high) law: low + (high - low) * U[0, 1).
+inline double uniform(rng& random, double low, double high) { return low + (high - low) * random.uniform(); }
+
+} // namespace detail
+} // namespace gbrl

@@ -1,0 +1,63 @@
+#pragma once
+// From a Gymnasium id ("CartPole-v1") to the environment type, for code that reads the id at run time
+// (the parity test, the trainer's config file).
+
+#include "gbrl/core/error.hpp"
+#include "gbrl/rl/envs/acrobot.hpp"
+#include "gbrl/rl/envs/cartpole.hpp"
+#include "gbrl/rl/envs/mountain_car.hpp"
+#include "gbrl/rl/envs/mountain_car_continuous.hpp"
+#include "gbrl/rl/envs/pendulum.hpp"
+
+#include <array>
+#include <string>
+#include <string_view>
+#include <type_traits> // for std::type_identity
+
+namespace gbrl {
+
+namespace detail {
+
+template <class... Envs> struct environment_list {
+    static constexpr std::array<std::string_view, sizeof...(Envs)> ids = {Envs::k_id...};
+};
+
+/// Every built-in environment, in the order environment_ids() lists them.
+using builtin_environments = environment_list<cartpole, acrobot, mountain_car, mountain_car_continuous, pendulum>;
+
+template <class Visitor, class First, class... Rest>
+decltype(auto) visit_first_match(std::string_view id, Visitor& visitor) {
+    if (id == First::k_id) return visitor(std::type_identity<First>{});
+    if constexpr (sizeof...(Rest) > 0) {
+        return visit_first_match<Visitor, Rest...>(id, visitor);
+    } else {
+        std::string known;
+        for (auto name : builtin_environments::ids) known += (known.empty() ? "" : ", ") + std::string(name);
+        throw value_error(concat("unknown environment \"", id, "\"; known: ", known));
+    }
+}
+
+template <class Visitor, class... Envs>
+decltype(auto) visit_in(std::string_view id, Visitor& visitor, environment_list<Envs...>) {
+    return visit_first_match<Visitor, Envs...>(id, visitor);
+}
+
+} // namespace detail
+
+/// The ids of the built-in environments: CartPole-v1, Acrobot-v1, MountainCar-v0,
+/// MountainCarContinuous-v0, Pendulum-v1.
+[[nodiscard]] constexpr const auto& environment_ids() { return detail::builtin_environments::ids; }
+
+/// Calls visitor(std::type_identity<Env>{}) with the unwrapped environment type whose k_id is id and
+/// returns what it returns (every call must return the same type); throws gbrl::value_error for an
+/// unknown id. The registered environment (what gym.make(id) gives) is time_limit<Env>{}:
+///
+///     gbrl::visit_environment(name, [&]<class Env>(std::type_identity<Env>) {
+///         gbrl::vector_env<gbrl::time_limit<Env>> envs(16, gbrl::time_limit<Env>{});
+///         ...
+///     });
+template <class Visitor> decltype(auto) visit_environment(std::string_view id, Visitor&& visitor) {
+    return detail::visit_in(id, visitor, detail::builtin_environments{});
+}
+
+} // namespace gbrl

@@ -1,0 +1,232 @@
+#pragma once
+// The vectorised environment: N copies stepped together, reset automatically when their episodes end.
+
+#include "gbrl/core/error.hpp"
+#include "gbrl/data/matrix.hpp"
+#include "gbrl/rl/envs/environment.hpp"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <span>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+namespace gbrl {
+
+/// An episode that ended during a vector step, for logging (Stable-Baselines3's Monitor keeps the same).
+struct finished_episode {
+    index_t env = 0;           ///< which copy
+    double episode_return = 0; ///< undiscounted sum of the episode's rewards
+    index_t length = 0;        ///< steps in the episode
+    bool terminated = false;
+    bool truncated = false;
+};
+
+/// What vector_env::step reports; row or entry i belongs to copy i.
+struct vector_step_result {
+    /// What each copy's policy sees next: for a copy whose episode ended in this step, the first
+    /// observation of its new episode (Stable-Baselines3's convention).
+    row_matrix observations;
+    Eigen::VectorXd rewards;
+    Eigen::Array<bool, Eigen::Dynamic, 1> terminated;
+    Eigen::Array<bool, Eigen::Dynamic, 1> truncated;
+    /// Each copy's observation at the end of this step, before any automatic reset: for a finished copy
+    /// the last observation of its episode (SB3's terminal_observation, Gymnasium's final_observation),
+    /// for the others the same row as observations. A trainer bootstraps truncated episodes with
+    /// V(final_observations.row(i)).
+    row_matrix final_observations;
+    /// The episodes that ended in this step.
+    std::vector<finished_episode> finished;
+
+    [[nodiscard]] bool done(index_t i) const { return terminated(i) || truncated(i); }
+};
+
+/// Steps N copies of Env with one action each and resets each copy whose episode ended, so every step
+/// returns a usable observation for every copy.
+///
+/// reset(seed) resets copy i with seed + i; automatic resets continue each copy's own random stream
+/// (Gymnasium's reset() without a seed). Wrap Env in time_limit for truncation. Actions are validated
+/// before any copy steps, so a bad action leaves every copy as it was: a wrong number of actions throws
+/// gbrl::shape_error, an action outside the space gbrl::value_error.
+///
+/// \tparam Env models environment.
+template <environment Env> class vector_env {
+  public:
+    using env_type = Env;
+    using action_type = typename Env::action_type;
+    using state_type = typename Env::state_type;
+    static constexpr index_t k_observation_size = observation_size<Env>;
+
+    /// n_envs copies of prototype.
+    vector_env(index_t n_envs, const Env& prototype) {
+        detail::require(n_envs > 0, Env::k_id, ": a vector environment needs at least one copy, got ", n_envs);
+        envs_.assign(static_cast<std::size_t>(n_envs), prototype);
+        result_.observations.setZero(n_envs, k_observation_size);
+        result_.final_observations.setZero(n_envs, k_observation_size);
+        result_.rewards.setZero(n_envs);
+        result_.terminated.setConstant(n_envs, false);
+        result_.truncated.setConstant(n_envs, false);
+        returns_.assign(envs_.size(), 0.0);
+        lengths_.assign(envs_.size(), 0);
+    }
+    explicit vector_env(index_t n_envs) requires std::default_initializable<Env> : vector_env(n_envs, Env{}) {}
+
+    [[nodiscard]] index_t size() const { return static_cast<index_t>(envs_.size()); }
+    [[nodiscard]] auto action_space() const { return envs_.front().action_space(); }
+    [[nodiscard]] box_space observation_space() const { return envs_.front().observation_space(); }
+
+    /// Starts an episode in every copy, copy i seeded with seed + i; returns the observations (n x obs).
+    const row_matrix& reset(std::uint64_t seed) {
+        for (index_t i = 0; i < size(); ++i) start(i, envs_[at(i)].reset(seed + static_cast<std::uint64_t>(i)));
+        started_ = true;
+        return result_.observations;
+    }
+
+    /// Starts a new episode of copy i from an internal state (Env::set_state).
+    void set_state(index_t i, const state_type& state) {
+        detail::require(i >= 0 && i < size(), Env::k_id, ": copy ", i, " out of range [0, ", size(), ")");
+        start(i, envs_[at(i)].set_state(state));
+    }
+
+    /// Steps every copy with its action, resets the finished ones, and returns the step's results. The
+    /// reference stays valid, and is overwritten, until the next step or reset.
+    const vector_step_result& step(std::span<const action_type> actions) {
+        detail::require(started_, Env::k_id, ": step() called before reset()");
+        detail::require<shape_error>(static_cast<index_t>(actions.size()) == size(), Env::k_id, ": ", actions.size(),
+                                     " actions for ", size(), " copies");
+        const auto space = action_space();
+        for (const auto& action : actions) detail::check_action(space, action, Env::k_id);
+
+        result_.finished.clear();
+        for (index_t i = 0; i < size(); ++i) {
+            auto r = envs_[at(i)].step(actions[at(i)]);
+            result_.rewards(i) = r.reward;
+            result_.terminated(i) = r.terminated;
+            result_.truncated(i) = r.truncated;
+            write_row(result_.final_observations, i, r.observation);
+            write_row(result_.observations, i, r.observation);
+            returns_[at(i)] += r.reward;
+            ++lengths_[at(i)];
+            if (r.terminated || r.truncated) {
+                result_.finished.push_back({i, returns_[at(i)], lengths_[at(i)], r.terminated, r.truncated});
+                start(i, envs_[at(i)].reset());
+            }
+        }
+        return result_;
+    }
+
+    /// The same with one action per row: discrete actions as one column of integer values, box actions
+    /// as rows of their components (the layout trainers sample into).
+    const vector_step_result& step(const Eigen::Ref<const row_matrix>& actions) {
+        detail::require<shape_error>(actions.rows() == size(), Env::k_id, ": ", actions.rows(), " action rows for ",
+                                     size(), " copies");
+        action_buffer_.resize(envs_.size());
+        for (index_t i = 0; i < size(); ++i) action_buffer_[at(i)] = action_from_row(actions.row(i));
+        return step(std::span<const action_type>(action_buffer_));
+    }
+
+    /// Everything a checkpoint needs to continue exactly: every copy's environment (its state, time
+    /// limit counter and random generator, as bytes: environments are trivially copyable values), the
+    /// running episode returns and lengths, and the current observations. Only valid for the same
+    /// build of the same Env.
+    [[nodiscard]] nlohmann::json snapshot() const {
+        static_assert(std::is_trivially_copyable_v<Env>, "snapshots copy environments as bytes");
+        std::vector<std::string> envs;
+        for (const Env& env : envs_) {
+            const auto* bytes = reinterpret_cast<const unsigned char*>(&env);
+            std::string hex;
+            for (std::size_t k = 0; k < sizeof(Env); ++k) {
+                static constexpr char k_digits[] = "0123456789abcdef";
+                hex += k_digits[bytes[k] >> 4];
+                hex += k_digits[bytes[k] & 15];
+            }
+            envs.push_back(std::move(hex));
+        }
+        const row_matrix& obs = result_.observations;
+        return {{"env", Env::k_id},
+                {"env_bytes", envs},
+                {"returns", returns_},
+                {"lengths", lengths_},
+                {"observations", std::vector<float>(obs.data(), obs.data() + obs.size())},
+                {"started", started_}};
+    }
+
+    /// Puts back what snapshot() saved; throws gbrl::value_error when it does not fit.
+    void restore(const nlohmann::json& saved) {
+        try {
+            detail::require(saved.at("env").get<std::string>() == Env::k_id, "snapshot of ", saved.at("env").dump(),
+                            " restored into ", Env::k_id);
+            const auto envs = saved.at("env_bytes").get<std::vector<std::string>>();
+            detail::require(envs.size() == envs_.size(), "snapshot has ", envs.size(), " copies, this has ",
+                            envs_.size());
+            for (std::size_t i = 0; i < envs.size(); ++i) {
+                detail::require(envs[i].size() == 2 * sizeof(Env), "snapshot of copy ", i, " has the wrong size");
+                auto* bytes = reinterpret_cast<unsigned char*>(&envs_[i]);
+                for (std::size_t k = 0; k < sizeof(Env); ++k)
+                    bytes[k] = static_cast<unsigned char>(std::stoi(envs[i].substr(2 * k, 2), nullptr, 16));
+            }
+            returns_ = saved.at("returns").get<std::vector<double>>();
+            lengths_ = saved.at("lengths").get<std::vector<index_t>>();
+            const auto obs = saved.at("observations").get<std::vector<float>>();
+            detail::require(returns_.size() == envs_.size() && lengths_.size() == envs_.size() &&
+                                static_cast<index_t>(obs.size()) == result_.observations.size(),
+                            "snapshot sizes do not match the vector environment");
+            std::copy(obs.begin(), obs.end(), result_.observations.data());
+            started_ = saved.at("started").get<bool>();
+        } catch (const nlohmann::json::exception& failure) {
+            throw value_error(detail::concat("damaged environment snapshot: ", failure.what()));
+        }
+    }
+
+    /// The observations each copy's policy sees next (the last reset's or step's).
+    [[nodiscard]] const row_matrix& observations() const { return result_.observations; }
+    [[nodiscard]] const Env& env(index_t i) const { return envs_.at(at(i)); }
+
+  private:
+    static std::size_t at(index_t i) { return static_cast<std::size_t>(i); }
+
+    static void write_row(row_matrix& matrix, index_t i, const typename Env::observation_type& observation) {
+        for (index_t j = 0; j < k_observation_size; ++j) matrix(i, j) = observation[at(j)];
+    }
+
+    void start(index_t i, const typename Env::observation_type& observation) {
+        write_row(result_.observations, i, observation);
+        returns_[at(i)] = 0;
+        lengths_[at(i)] = 0;
+    }
+
+    template <class Row> action_type action_from_row(const Row& row) const {
+        if constexpr (has_discrete_actions<Env>) {
+            detail::require(row.size() == 1, Env::k_id, ": a discrete action is one value, got ", row.size());
+            const double value = row(0);
+            detail::require(std::isfinite(value) && value == std::trunc(value), Env::k_id,
+                            ": a discrete action must be an integer, got ", value);
+            // Compared as a double so that a huge value is rejected before any conversion to int.
+            detail::require(value >= 0 && value < static_cast<double>(action_space().n), Env::k_id, ": action ", value,
+                            " is outside the action space {0, ..., ", action_space().n - 1, "}");
+            return static_cast<int>(value);
+        } else {
+            action_type action{};
+            detail::require(static_cast<std::size_t>(row.size()) == action.size(), Env::k_id, ": an action has ",
+                            action.size(), " components, got ", row.size());
+            for (std::size_t j = 0; j < action.size(); ++j) action[j] = row(static_cast<index_t>(j));
+            return action;
+        }
+    }
+
+    std::vector<Env> envs_;
+    vector_step_result result_;
+    std::vector<double> returns_;
+    std::vector<index_t> lengths_;
+    std::vector<action_type> action_buffer_;
+    bool started_ = false;
+};
+
+} // namespace gbrl

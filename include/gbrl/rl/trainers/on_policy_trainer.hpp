@@ -1,0 +1,410 @@
+#pragma once
+// The on-policy loop of GBRL (Algorithm 1 inside PPO or A2C): collect a rollout from the vectorised
+// environment, compute GAE, then for each epoch and minibatch compute per-sample gradients from
+// cached predictions, add a tree (shared actor-critic) or two (separate), and update the cache with
+// the new trees only.
+
+#include "gbrl/core/rng.hpp"
+#include "gbrl/rl/adam.hpp"
+#include "gbrl/rl/buffers/gae.hpp"
+#include "gbrl/rl/distributions/diag_gaussian.hpp"
+#include "gbrl/rl/envs/vector_env.hpp"
+#include "gbrl/rl/losses/actor_critic_loss.hpp"
+#include "gbrl/rl/trainers/learning_curve.hpp"
+#include "gbrl/rl/trainers/on_policy_config.hpp"
+#include "gbrl/rl/trainers/reward_normalizer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <functional>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <span>
+#include <type_traits>
+#include <vector>
+
+namespace gbrl::rl {
+
+/// Deterministic evaluation: mean and standard deviation of episode returns under the mode action.
+struct evaluation_result {
+    double mean_return = 0;
+    double std_return = 0;
+    double mean_length = 0;
+    int episodes = 0;
+};
+
+/// \tparam ActorCritic shared_actor_critic<...> or separate_actor_critic<...>.
+/// \tparam Dist models distribution (categorical for discrete actions, diag_gaussian for boxes).
+/// \tparam Loss models actor_critic_loss (ppo or a2c).
+/// \tparam Env models environment, normally time_limit<...> of a built-in environment.
+template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environment Env> class on_policy_trainer {
+  public:
+    using progress_callback = std::function<void(const progress_record&)>;
+    static constexpr bool k_gaussian = std::is_same_v<Dist, diag_gaussian>;
+    static constexpr bool k_is_ppo = Loss::name == std::string_view("ppo");
+
+    on_policy_trainer(const on_policy_config& config, ActorCritic model, Dist dist, Loss loss, const Env& prototype)
+        : config_(config), model_(std::move(model)), dist_(std::move(dist)), loss_(loss),
+          envs_(config.n_envs, prototype), random_(config.seed) {
+        config_.validate();
+        normalizer_.gamma = config_.gamma;
+        observations_ = envs_.reset(config_.seed);
+        episode_starts_.assign(static_cast<std::size_t>(config_.n_envs), 1);
+    }
+
+    [[nodiscard]] const ActorCritic& model() const { return model_; }
+    [[nodiscard]] const Dist& distribution() const { return dist_; }
+    [[nodiscard]] long long steps() const { return steps_; }
+    [[nodiscard]] const std::vector<progress_record>& history() const { return history_; }
+    [[nodiscard]] const on_policy_config& config() const { return config_; }
+    /// Wall seconds spent in train() so far (across resumes).
+    [[nodiscard]] double seconds() const { return seconds_before_; }
+    /// Changes the step budget (a resumed run may be given a new one).
+    void set_total_steps(long long total_steps) {
+        detail::require(total_steps > 0, "total_steps must be > 0, got ", total_steps);
+        config_.total_steps = total_steps;
+    }
+
+    /// Trains until config.total_steps environment steps (counting every copy), calling on_progress
+    /// about every log_interval_seconds and once at the end, and after_rollout after every rollout's
+    /// training (where a checkpoint may be taken).
+    void train(const progress_callback& on_progress = {}, const std::function<void()>& after_rollout = {}) {
+        const auto start = std::chrono::steady_clock::now();
+        auto last_report = start;
+        while (steps_ < config_.total_steps) {
+            collect_rollout();
+            train_on_rollout();
+            const auto now = std::chrono::steady_clock::now();
+            if (std::chrono::duration<double>(now - last_report).count() >= config_.log_interval_seconds ||
+                steps_ >= config_.total_steps) {
+                last_report = now;
+                report(std::chrono::duration<double>(now - start).count() + seconds_before_, on_progress);
+            }
+            if (after_rollout) after_rollout();
+        }
+        seconds_before_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    }
+
+    /// Mean return over n episodes with the mode action, each episode in a fresh copy of the
+    /// environment seeded with seed + k.
+    evaluation_result evaluate(int episodes, std::uint64_t seed, const Env& prototype) const {
+        detail::require(episodes > 0, "evaluation needs at least one episode, got ", episodes);
+        std::vector<double> returns;
+        double total_length = 0;
+        std::vector<float> action(static_cast<std::size_t>(dist_.action_dim()));
+        for (int k = 0; k < episodes; ++k) {
+            Env env = prototype;
+            auto observation = env.reset(seed + static_cast<std::uint64_t>(k));
+            double episode_return = 0;
+            for (;;) {
+                row_matrix x(1, static_cast<index_t>(observation.size()));
+                for (std::size_t j = 0; j < observation.size(); ++j) x(0, static_cast<index_t>(j)) = observation[j];
+                const row_matrix raw = model_.predict_raw(x);
+                dist_.mode(raw.row(0).data(), action.data());
+                const auto result = env.step(to_env_action(action));
+                episode_return += result.reward;
+                total_length += 1;
+                observation = result.observation;
+                if (result.terminated || result.truncated) break;
+            }
+            returns.push_back(episode_return);
+        }
+        evaluation_result out;
+        out.episodes = episodes;
+        out.mean_return = std::accumulate(returns.begin(), returns.end(), 0.0) / episodes;
+        for (const double r : returns) out.std_return += (r - out.mean_return) * (r - out.mean_return);
+        out.std_return = std::sqrt(out.std_return / episodes);
+        out.mean_length = total_length / episodes;
+        return out;
+    }
+
+    /// Everything besides the model that a resumed run needs to continue exactly as this one would:
+    /// counters, the generator, the environments, the current observations, episode statistics, the
+    /// reward normaliser, and a Gaussian policy's log_std with its Adam state.
+    [[nodiscard]] nlohmann::json state_json() const {
+        nlohmann::json state;
+        state["steps"] = steps_;
+        state["episodes"] = episodes_;
+        state["seconds"] = seconds_before_;
+        state["rng"] = std::vector<std::uint64_t>(std::begin(random_.state()), std::end(random_.state()));
+        state["envs"] = envs_.snapshot();
+        state["observations"] = std::vector<float>(observations_.data(), observations_.data() + observations_.size());
+        state["episode_starts"] = episode_starts_;
+        state["recent_returns"] = std::vector<double>(recent_returns_.begin(), recent_returns_.end());
+        state["recent_lengths"] = std::vector<double>(recent_lengths_.begin(), recent_lengths_.end());
+        state["last_stats"] = {last_stats_.policy_loss, last_stats_.value_loss, last_stats_.entropy_loss,
+                               last_stats_.approx_kl, last_stats_.clip_fraction};
+        nlohmann::json records = nlohmann::json::array();
+        for (const progress_record& r : history_)
+            records.push_back({r.steps, r.seconds, r.steps_per_second, r.mean_return, r.mean_length, r.episodes,
+                               r.trees, r.policy_loss, r.value_loss, r.entropy_loss, r.approx_kl, r.clip_fraction});
+        state["history"] = records;
+        state["normalizer"] = normalizer_;
+        if constexpr (k_gaussian) {
+            state["log_std"] = dist_.log_std();
+            state["log_std_adam"] = log_std_adam_;
+        }
+        return state;
+    }
+
+    /// Restores what state_json() saved; the model is restored separately (see checkpoint.hpp).
+    void restore_state(const nlohmann::json& state) {
+        steps_ = state.at("steps").get<long long>();
+        episodes_ = state.at("episodes").get<long long>();
+        seconds_before_ = state.at("seconds").get<double>();
+        const auto words = state.at("rng").get<std::vector<std::uint64_t>>();
+        detail::require(words.size() == 4, "checkpoint: the generator state needs 4 words");
+        const std::uint64_t rng_words[4] = {words[0], words[1], words[2], words[3]};
+        random_.set_state(rng_words);
+        envs_.restore(state.at("envs"));
+        const auto observations = state.at("observations").get<std::vector<float>>();
+        detail::require(static_cast<index_t>(observations.size()) == observations_.size(),
+                        "checkpoint: observations have the wrong size");
+        std::copy(observations.begin(), observations.end(), observations_.data());
+        episode_starts_ = state.at("episode_starts").get<std::vector<std::uint8_t>>();
+        detail::require(episode_starts_.size() == static_cast<std::size_t>(config_.n_envs),
+                        "checkpoint: episode_starts has the wrong size");
+        const auto returns = state.at("recent_returns").get<std::vector<double>>();
+        const auto lengths = state.at("recent_lengths").get<std::vector<double>>();
+        recent_returns_.assign(returns.begin(), returns.end());
+        recent_lengths_.assign(lengths.begin(), lengths.end());
+        const auto stats = state.at("last_stats").get<std::vector<double>>();
+        detail::require(stats.size() == 5, "checkpoint: last_stats needs 5 values");
+        last_stats_ = {stats[0], stats[1], stats[2], stats[3], stats[4]};
+        history_.clear();
+        for (const auto& r : state.at("history")) {
+            const auto v = r.get<std::vector<double>>();
+            detail::require(v.size() == 12, "checkpoint: a progress record needs 12 values");
+            history_.push_back({static_cast<long long>(v[0]), v[1], v[2], v[3], v[4], static_cast<long long>(v[5]),
+                                static_cast<long long>(v[6]), v[7], v[8], v[9], v[10], v[11]});
+        }
+        normalizer_ = state.at("normalizer").get<reward_normalizer>();
+        if constexpr (k_gaussian) {
+            const auto log_std = state.at("log_std").get<std::vector<double>>();
+            detail::require(log_std.size() == dist_.log_std().size(), "checkpoint: log_std has the wrong size");
+            dist_.log_std() = log_std;
+            log_std_adam_ = state.at("log_std_adam").get<adam_state>();
+        }
+    }
+
+  private:
+    using action_type = typename Env::action_type;
+
+    action_type to_env_action(const std::vector<float>& action) const {
+        if constexpr (std::is_same_v<action_type, int>) {
+            return static_cast<int>(action[0]);
+        } else {
+            action_type out{};
+            for (std::size_t k = 0; k < out.size(); ++k) out[k] = action[k];
+            return out;
+        }
+    }
+
+    void collect_rollout() {
+        const index_t n_envs = config_.n_envs;
+        const index_t total = n_envs * config_.n_steps;
+        const int p = model_.n_policy_outputs();
+        const int action_dim = dist_.action_dim();
+        rollout_observations_.resize(total, observations_.cols());
+        rollout_outputs_.resize(total, p + 1);
+        rollout_actions_.resize(total, action_dim);
+        log_probs_.resize(static_cast<std::size_t>(total));
+        values_.resize(static_cast<std::size_t>(total));
+        rewards_.resize(static_cast<std::size_t>(total));
+        starts_.resize(static_cast<std::size_t>(total));
+        row_matrix actions(n_envs, action_dim);
+        std::vector<double> step_rewards(static_cast<std::size_t>(n_envs));
+        std::vector<std::uint8_t> done(static_cast<std::size_t>(n_envs));
+
+        for (int t = 0; t < config_.n_steps; ++t) {
+            const row_matrix raw = model_.predict_raw(observations_);
+            for (index_t e = 0; e < n_envs; ++e) {
+                const index_t i = t * n_envs + e;
+                const auto s = static_cast<std::size_t>(i);
+                dist_.sample(raw.row(e).data(), random_, actions.row(e).data());
+                rollout_observations_.row(i) = observations_.row(e);
+                rollout_outputs_.row(i) = raw.row(e);
+                rollout_actions_.row(i) = actions.row(e);
+                log_probs_[s] = dist_.log_prob(raw.row(e).data(), actions.row(e).data());
+                values_[s] = raw(e, p);
+                starts_[s] = episode_starts_[static_cast<std::size_t>(e)];
+            }
+            const vector_step_result& result = envs_.step(clipped(actions));
+            steps_ += n_envs;
+            for (index_t e = 0; e < n_envs; ++e) {
+                step_rewards[static_cast<std::size_t>(e)] = result.rewards(e);
+                done[static_cast<std::size_t>(e)] = result.done(e) ? 1 : 0;
+            }
+            if (config_.normalize_reward) normalizer_.normalize(step_rewards, done);
+            bootstrap_truncated(result, step_rewards);
+            for (index_t e = 0; e < n_envs; ++e) {
+                rewards_[static_cast<std::size_t>(t * n_envs + e)] = step_rewards[static_cast<std::size_t>(e)];
+                episode_starts_[static_cast<std::size_t>(e)] = done[static_cast<std::size_t>(e)];
+            }
+            for (const finished_episode& episode : result.finished) {
+                recent_returns_.push_back(episode.episode_return);
+                recent_lengths_.push_back(static_cast<double>(episode.length));
+                if (recent_returns_.size() > 100) recent_returns_.pop_front(), recent_lengths_.pop_front();
+                ++episodes_;
+            }
+            observations_ = result.observations;
+        }
+
+        const row_matrix last = model_.predict_raw(observations_);
+        std::vector<double> last_values(static_cast<std::size_t>(n_envs));
+        for (index_t e = 0; e < n_envs; ++e) last_values[static_cast<std::size_t>(e)] = last(e, p);
+        advantages_.resize(static_cast<std::size_t>(total));
+        returns_.resize(static_cast<std::size_t>(total));
+        compute_gae(rewards_, values_, starts_, last_values, episode_starts_, config_.n_envs, config_.gamma,
+                    config_.gae_lambda, advantages_, returns_);
+    }
+
+    /// Box actions are clipped to the action space before the environment sees them (as SB3 does);
+    /// the unclipped sample is what the log-probability was computed for.
+    row_matrix clipped(const row_matrix& actions) const {
+        if constexpr (!k_gaussian) {
+            return actions;
+        } else {
+            const box_space space = envs_.action_space();
+            row_matrix out = actions;
+            for (index_t i = 0; i < out.rows(); ++i)
+                for (index_t k = 0; k < out.cols(); ++k)
+                    out(i, k) = static_cast<float>(std::clamp<double>(out(i, k), space.low[static_cast<std::size_t>(k)],
+                                                                      space.high[static_cast<std::size_t>(k)]));
+            return out;
+        }
+    }
+
+    /// A truncated (not terminated) episode still had a future: add gamma * V(final observation) to its
+    /// last reward, as Stable-Baselines3 does, so GAE may cut the episode there.
+    void bootstrap_truncated(const vector_step_result& result, std::vector<double>& rewards) const {
+        std::vector<index_t> rows;
+        for (index_t e = 0; e < static_cast<index_t>(rewards.size()); ++e)
+            if (result.truncated(e) && !result.terminated(e)) rows.push_back(e);
+        if (rows.empty()) return;
+        row_matrix finals(static_cast<index_t>(rows.size()), result.final_observations.cols());
+        for (std::size_t k = 0; k < rows.size(); ++k)
+            finals.row(static_cast<index_t>(k)) = result.final_observations.row(rows[k]);
+        const row_matrix raw = model_.predict_raw(finals);
+        for (std::size_t k = 0; k < rows.size(); ++k)
+            rewards[static_cast<std::size_t>(rows[k])] +=
+                config_.gamma * raw(static_cast<index_t>(k), model_.n_policy_outputs());
+    }
+
+    void train_on_rollout() {
+        const auto total = static_cast<std::size_t>(rollout_observations_.rows());
+        auto cache = model_.adopt_cache(rollout_observations_, rollout_outputs_);
+        std::vector<std::int32_t> order(total);
+        std::iota(order.begin(), order.end(), 0);
+        const std::size_t batch = k_is_ppo ? static_cast<std::size_t>(config_.batch_size) : total;
+        const int epochs = k_is_ppo ? config_.n_epochs : 1;
+        loss_statistics sum{};
+        int n_batches = 0;
+        for (int epoch = 0; epoch < epochs; ++epoch) {
+            if (k_is_ppo) shuffle(std::span<std::int32_t>(order), random_);
+            for (std::size_t begin = 0; begin < total; begin += batch) {
+                const std::span<const std::int32_t> rows(order.data() + begin, std::min(batch, total - begin));
+                const loss_statistics stats = train_minibatch(cache, rows);
+                sum.policy_loss += stats.policy_loss;
+                sum.value_loss += stats.value_loss;
+                sum.entropy_loss += stats.entropy_loss;
+                sum.approx_kl += stats.approx_kl;
+                sum.clip_fraction += stats.clip_fraction;
+                ++n_batches;
+            }
+        }
+        const double scale = 1.0 / n_batches;
+        last_stats_ = {sum.policy_loss * scale, sum.value_loss * scale, sum.entropy_loss * scale, sum.approx_kl * scale,
+                       sum.clip_fraction * scale};
+    }
+
+    loss_statistics train_minibatch(typename ActorCritic::cache_type& cache, std::span<const std::int32_t> rows) {
+        const auto n = rows.size();
+        const actor_critic_outputs outputs = model_.gather(cache, rows);
+        row_matrix observations(static_cast<index_t>(n), rollout_observations_.cols());
+        row_matrix actions(static_cast<index_t>(n), rollout_actions_.cols());
+        std::vector<double> old_log_probs(n), old_values(n), advantages(n), returns(n);
+        for (std::size_t k = 0; k < n; ++k) {
+            const auto i = static_cast<std::size_t>(rows[k]);
+            observations.row(static_cast<index_t>(k)) = rollout_observations_.row(rows[k]);
+            actions.row(static_cast<index_t>(k)) = rollout_actions_.row(rows[k]);
+            old_log_probs[k] = log_probs_[i];
+            old_values[k] = values_[i];
+            advantages[k] = advantages_[i];
+            returns[k] = returns_[i];
+        }
+        if (config_.normalize_advantage && n > 1) normalize(advantages);
+        const loss_batch batch{outputs.policy, outputs.value, actions, old_log_probs, old_values, advantages, returns};
+        loss_gradients gradients = compute_loss_gradients(loss_, dist_, batch);
+        model_.step(observations, std::move(gradients.policy), std::move(gradients.value));
+        model_.update(cache);
+        if constexpr (k_gaussian) {
+            const double progress =
+                std::min(1.0, static_cast<double>(steps_) / static_cast<double>(config_.total_steps));
+            const double lr = config_.log_std_lr + (config_.log_std_lr_final - config_.log_std_lr) * progress;
+            adam{}.step(dist_.log_std(), gradients.log_std, lr, log_std_adam_);
+        }
+        return gradients.statistics;
+    }
+
+    /// (A - mean) / (std + 1e-8) with the n - 1 standard deviation, as SB3 (torch.std) does.
+    static void normalize(std::vector<double>& values) {
+        const double mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
+        double squares = 0;
+        for (const double v : values) squares += (v - mean) * (v - mean);
+        const double deviation = std::sqrt(squares / static_cast<double>(values.size() - 1));
+        for (double& v : values) v = (v - mean) / (deviation + 1e-8);
+    }
+
+    void report(double seconds, const progress_callback& on_progress) {
+        progress_record record;
+        record.steps = steps_;
+        record.seconds = seconds;
+        record.steps_per_second = seconds > 0 ? static_cast<double>(steps_) / seconds : 0;
+        const auto mean = [](const std::deque<double>& values) {
+            return values.empty()
+                       ? std::nan("")
+                       : std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
+        };
+        record.mean_return = mean(recent_returns_);
+        record.mean_length = mean(recent_lengths_);
+        record.episodes = episodes_;
+        record.trees = model_.n_trees();
+        record.policy_loss = last_stats_.policy_loss;
+        record.value_loss = last_stats_.value_loss;
+        record.entropy_loss = last_stats_.entropy_loss;
+        record.approx_kl = last_stats_.approx_kl;
+        record.clip_fraction = last_stats_.clip_fraction;
+        history_.push_back(record);
+        if (on_progress) on_progress(record);
+    }
+
+    on_policy_config config_;
+    ActorCritic model_;
+    Dist dist_;
+    Loss loss_;
+    vector_env<Env> envs_;
+    rng random_;
+    reward_normalizer normalizer_;
+    adam_state log_std_adam_;
+    row_matrix observations_;
+    std::vector<std::uint8_t> episode_starts_;
+    long long steps_ = 0;
+    long long episodes_ = 0;
+    double seconds_before_ = 0;
+    std::deque<double> recent_returns_;
+    std::deque<double> recent_lengths_;
+    loss_statistics last_stats_{};
+    std::vector<progress_record> history_;
+
+    row_matrix rollout_observations_;
+    row_matrix rollout_outputs_;
+    row_matrix rollout_actions_;
+    std::vector<double> log_probs_, values_, rewards_, advantages_, returns_;
+    std::vector<std::uint8_t> starts_;
+};
+
+} // namespace gbrl::rl
