@@ -8,3 +8,4 @@ file(GLOB_RECURSE GBRL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR
 add_executable(gbrl_tests ${GBRL_TEST_SOURCES})
 target_link_libraries(gbrl_tests PRIVATE gbrl_test_main gbrl::gbrl gbrl_warnings Catch2::Catch2)
 catch_discover_tests(gbrl_tests)
+add_subdirectory(cmake)
