@@ -278,7 +278,7 @@ TEST_CASE("the mode is the argmax of the logits and the gaussian mean", "[rl][di
     CHECK(action == mean);
 }
 
-TEST_CASE("a categorical action outside [0, K) or not an integer throws value_error",
+TEST_CASE("a categorical action outside 0..K-1 or not an integer throws value_error",
           "[rl][distributions][categorical]") {
     const gbrl::rl::categorical dist(3);
     const std::vector<float> logits{0.5f, -1.0f, 2.0f};

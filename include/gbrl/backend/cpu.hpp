@@ -9,8 +9,10 @@
 
 namespace gbrl {
 
-/// Models backend. Histograms are built one feature per thread; predictions one block of samples per
-/// thread, each sample's trees added in tree order. Both are bit-identical for any thread count.
+/// Models backend. Histograms are built one feature per thread. Predictions go block by block of
+/// samples, and within a block tree by tree, so each tree is read once per block while it is in
+/// cache; every sample still adds its trees in tree order, so the sums are bit-identical to a
+/// sample-by-sample walk and to the prediction cache, for any thread count.
 struct cpu {
     static constexpr std::string_view name = "cpu";
 
@@ -20,7 +22,8 @@ struct cpu {
         const index_t stride = out.stride();
         const float* gradients = split_gradients.data();
         std::fill(out.values().begin(), out.values().end(), 0.0);
-        parallel_for(0, binned.n_features(), n_threads, [&](index_t f) {
+        const auto work = static_cast<index_t>(samples.size()) * binned.n_features() * stride;
+        parallel_for(0, binned.n_features(), n_threads, work, [&](index_t f) {
             const std::uint16_t* bins = binned.column(f);
             double* rows = out.row(binned.bin_offset[f]);
             for (const std::int32_t i : samples) {
@@ -37,18 +40,20 @@ struct cpu {
                         float* predictions, int n_threads) {
         constexpr index_t k_block = 64;
         const index_t n_outputs = forest.n_outputs();
-        const index_t n_blocks = (features.rows() + k_block - 1) / k_block;
-        parallel_for(0, n_blocks, n_threads, [&](index_t block) {
-            const index_t end = std::min(features.rows(), (block + 1) * k_block);
-            for (index_t i = block * k_block; i < end; ++i) {
-                const float* numeric_row = features.numeric_row(i);
-                const std::int32_t* code_row = features.n_categorical() > 0 ? features.code_row(i) : nullptr;
-                float* out = predictions + i * n_outputs;
-                for (index_t t = first_tree; t < last_tree; ++t) {
-                    const float* leaf = forest.leaf(t, numeric_row, code_row);
+        const index_t rows = features.rows();
+        const index_t n_blocks = (rows + k_block - 1) / k_block;
+        const bool has_codes = features.n_categorical() > 0;
+        const index_t work = rows * (last_tree - first_tree) * 8;
+        parallel_for(0, n_blocks, n_threads, work, [&](index_t block) {
+            const index_t begin = block * k_block;
+            const index_t end = std::min(rows, begin + k_block);
+            for (index_t t = first_tree; t < last_tree; ++t)
+                for (index_t i = begin; i < end; ++i) {
+                    const float* leaf =
+                        forest.leaf(t, features.numeric_row(i), has_codes ? features.code_row(i) : nullptr);
+                    float* out = predictions + i * n_outputs;
                     for (index_t d = 0; d < n_outputs; ++d) out[d] += leaf[d];
                 }
-            }
         });
     }
 };

@@ -146,8 +146,13 @@ class ensemble {
         row_matrix predictions = predict(features, {0, n_trees()});
         return {row_matrix(numeric), code_matrix(codes), std::move(predictions), n_trees()};
     }
+    /// Strings the dictionary does not know yet are kept, and update() encodes them once a step has
+    /// added them, so the cache goes on equalling predict() on these strings.
     [[nodiscard]] prediction_cache make_cache(const matrix_cref& numeric, const string_matrix& strings) const {
-        return make_cache(numeric, categories_.lookup(strings));
+        const code_matrix codes = categories_.lookup(strings);
+        prediction_cache cache = make_cache(numeric, codes);
+        if ((codes.array() == k_unseen_category).any()) detail::cache_access::strings(cache) = strings;
+        return cache;
     }
     /// Adds the trees appended since the cache was last brought up to date. The sums are the same, in
     /// the same order, as a full predict, so the cache equals predict() bit for bit.
@@ -159,6 +164,18 @@ class ensemble {
                                          cache.codes().cols() == settings_.n_categorical,
                                      "the prediction cache was not made by this ensemble");
         if (applied == n_trees()) return;
+        if (string_matrix& strings = detail::cache_access::strings(cache); strings.rows() > 0) {
+            // The trees applied so far were grown before these strings had codes, so none tests them.
+            code_matrix& codes = detail::cache_access::codes(cache);
+            bool any_unseen = false;
+            for (index_t i = 0; i < codes.rows(); ++i)
+                for (index_t c = 0; c < codes.cols(); ++c)
+                    if (codes(i, c) == k_unseen_category) {
+                        codes(i, c) = categories_.find(static_cast<int>(c), strings(i, c));
+                        any_unseen = any_unseen || codes(i, c) == k_unseen_category;
+                    }
+            if (!any_unseen) strings = string_matrix();
+        }
         const feature_view features = feature_view::of(cache.numeric(), cache.codes());
         Backend::predict(forest_, features, applied, n_trees(), predictions.data(), settings_.n_threads);
         applied = n_trees();

@@ -3,6 +3,7 @@
 // so bringing the cache up to date costs the new trees alone, never a full-ensemble predict.
 
 #include "gbrl/data/matrix.hpp"
+#include "gbrl/data/string_matrix.hpp"
 
 #include <utility>
 
@@ -35,6 +36,8 @@ class prediction_cache {
     code_matrix codes_;
     row_matrix predictions_;
     index_t n_trees_ = 0;
+    /// The strings, where made from strings the dictionary did not all know yet (else empty).
+    string_matrix strings_;
 };
 
 namespace detail {
@@ -42,6 +45,8 @@ namespace detail {
 struct cache_access {
     static row_matrix& predictions(prediction_cache& cache) { return cache.predictions_; }
     static index_t& n_trees(prediction_cache& cache) { return cache.n_trees_; }
+    static code_matrix& codes(prediction_cache& cache) { return cache.codes_; }
+    static string_matrix& strings(prediction_cache& cache) { return cache.strings_; }
 };
 } // namespace detail
 

@@ -32,6 +32,7 @@ template <class Ensemble>
 std::vector<double> fit(Ensemble& model, const matrix_cref& numeric, const code_cref& codes, const matrix_cref& targets,
                         const fit_settings& settings) {
     const index_t rows = numeric.cols() == 0 ? codes.rows() : numeric.rows();
+    detail::require<shape_error>(rows > 0, "fit: the training set is empty"); // else the bias is 0 / 0
     detail::require_finite_matrix(targets, rows, model.n_outputs(), "targets");
     detail::require(settings.iterations >= 0, "iterations must be >= 0, got ", settings.iterations);
     detail::require(settings.batch_size >= 0 && settings.batch_size <= rows, "batch_size must be in [0, ", rows,

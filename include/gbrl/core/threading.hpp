@@ -21,20 +21,24 @@ inline int resolve_threads(int n_threads) {
 #endif
 }
 
-/// Calls body(i) for i in [begin, end), spread over n_threads threads in static contiguous chunks.
-/// Loops shorter than min_parallel run serially: starting threads costs more than they save.
-template <class Body>
-void parallel_for(index_t begin, index_t end, int n_threads, Body&& body, index_t min_parallel = 2) {
+/// Below this many elementary operations a loop runs serially: waking threads costs microseconds,
+/// and on a loaded machine a spinning OpenMP team costs far more.
+inline constexpr index_t k_min_parallel_work = index_t{1} << 15;
+
+/// Calls body(i) for i in [begin, end), spread over n_threads threads in static contiguous chunks
+/// when the loop has at least two iterations and `work` (the caller's estimate of the operations in
+/// the whole loop) is at least k_min_parallel_work.
+template <class Body> void parallel_for(index_t begin, index_t end, int n_threads, index_t work, Body&& body) {
 #if defined(_OPENMP)
     const int threads = resolve_threads(n_threads);
-    if (threads > 1 && end - begin >= min_parallel) {
+    if (threads > 1 && end - begin >= 2 && work >= k_min_parallel_work) {
 #pragma omp parallel for schedule(static) num_threads(threads)
         for (index_t i = begin; i < end; ++i) body(i);
         return;
     }
 #else
     (void)n_threads;
-    (void)min_parallel;
+    (void)work;
 #endif
     for (index_t i = begin; i < end; ++i) body(i);
 }

@@ -103,7 +103,7 @@ binned_matrix bin_batch(const feature_view& features, const float* split_gradien
     binned.bins.resize(static_cast<std::size_t>(rows * n_features));
     binned.thresholds.resize(static_cast<std::size_t>(binned.n_numeric));
 
-    parallel_for(0, binned.n_numeric, n_threads, [&](index_t f) {
+    parallel_for(0, binned.n_numeric, n_threads, rows * binned.n_numeric * 16, [&](index_t f) {
         std::vector<float> column(static_cast<std::size_t>(rows));
         for (index_t i = 0; i < rows; ++i) column[static_cast<std::size_t>(i)] = features.numeric(i, f);
         auto& thresholds = binned.thresholds[static_cast<std::size_t>(f)];

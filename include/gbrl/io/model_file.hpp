@@ -153,7 +153,12 @@ inline nlohmann::json parse_model_bytes(const std::vector<std::uint8_t>& bytes) 
 template <class Ensemble> Ensemble load(const std::filesystem::path& path) {
     std::ifstream in(path, std::ios::binary);
     detail::require<model_file_error>(in.good(), "cannot open model file ", path.string());
-    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<std::uint8_t> bytes;
+    try { // reading a folder, say, throws from inside the stream buffer
+        bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    } catch (const std::ios_base::failure& failure) {
+        throw model_file_error(detail::concat("cannot read model file ", path.string(), ": ", failure.what()));
+    }
     return from_json_document<Ensemble>(parse_model_bytes(bytes));
 }
 

@@ -68,7 +68,7 @@ split_choice best_node_split(const histogram& hist, const binned_matrix& binned,
     const index_t n_outputs = hist.n_outputs();
     const double min_side = static_cast<double>(std::max<index_t>(1, constraints.min_data_in_leaf));
     std::vector<split_choice> per_feature(static_cast<std::size_t>(n_features));
-    parallel_for(0, n_features, n_threads, [&](index_t f) {
+    parallel_for(0, n_features, n_threads, binned.total_bins() * hist.stride(), [&](index_t f) {
         std::vector<double> scratch(static_cast<std::size_t>(3 * hist.stride()));
         const double weight = constraints.feature_weights[static_cast<std::size_t>(f)];
         split_choice& best = per_feature[static_cast<std::size_t>(f)];
@@ -94,7 +94,7 @@ void add_node_to_level(const histogram& hist, const binned_matrix& binned, const
                        int n_threads) {
     const index_t n_outputs = hist.n_outputs();
     const auto min_side = static_cast<double>(constraints.min_data_in_leaf);
-    parallel_for(0, binned.n_features(), n_threads, [&](index_t f) {
+    parallel_for(0, binned.n_features(), n_threads, binned.total_bins() * hist.stride(), [&](index_t f) {
         std::vector<double> scratch(static_cast<std::size_t>(3 * hist.stride()));
         const double weight = constraints.feature_weights[static_cast<std::size_t>(f)];
         const index_t first = binned.bin_offset[f];

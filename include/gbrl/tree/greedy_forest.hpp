@@ -106,9 +106,9 @@ inline greedy_forest greedy_forest::from_arrays(index_t n_outputs, index_t n_num
             detail::require<model_file_error>(node.leaf == -1, "tree ", tree, " node ", k, " has leaf index ",
                                               node.leaf);
             detail::check_condition(node.condition, n_numeric, category_counts, tree);
-            detail::require<model_file_error>(node.left > k && node.left + 1 < n_nodes, "tree ", tree, " node ", k,
-                                              " has children ", node.left, " and ", node.left + 1, " outside (", k,
-                                              ", ", n_nodes, ")");
+            detail::require<model_file_error>(node.left > k && index_t{node.left} + 1 < n_nodes, "tree ", tree,
+                                              " node ", k, " has children ", node.left, " and ", index_t{node.left} + 1,
+                                              " outside (", k, ", ", n_nodes, ")");
             for (const std::int32_t child : {node.left, node.left + 1}) {
                 detail::require<model_file_error>(!reached[static_cast<std::size_t>(child)], "tree ", tree, " node ",
                                                   child, " has two parents");

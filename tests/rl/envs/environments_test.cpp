@@ -164,7 +164,7 @@ TEST_CASE("Acrobot terminates with reward 0 once the tip is above the bar", "[rl
     CHECK_THROWS_AS(env.step(1), gbrl::value_error);
 }
 
-TEST_CASE("Acrobot resets uniformly in [-0.1, 0.1] rounded to float", "[rl][envs][acrobot][reset]") {
+TEST_CASE("Acrobot resets uniformly between -0.1 and 0.1 rounded to float", "[rl][envs][acrobot][reset]") {
     gbrl::acrobot env;
     double sum = 0, low = 1, high = -1;
     const int n = 2000;
@@ -247,7 +247,7 @@ TEST_CASE("MountainCarContinuous pays 100 at the flag and stops at the walls", "
     }
 }
 
-TEST_CASE("MountainCarContinuous resets its position uniformly in [-0.6, -0.4] at rest",
+TEST_CASE("MountainCarContinuous resets its position uniformly between -0.6 and -0.4 at rest",
           "[rl][envs][mountain_car_continuous][reset]") {
     gbrl::mountain_car_continuous env;
     double sum = 0;
@@ -324,7 +324,7 @@ TEST_CASE("a seed fixes the reset and reset() continues the stream", "[rl][envs]
     CHECK(gbrl::pendulum(9).reset() != gbrl::pendulum().reset());
 }
 
-TEST_CASE("Pendulum clips the torque to [-2, 2] and charges the clipped torque", "[rl][envs][pendulum]") {
+TEST_CASE("Pendulum clips the torque to plus or minus 2 and charges the clipped torque", "[rl][envs][pendulum]") {
     gbrl::pendulum clipped, bounded;
     clipped.set_state({1.0, 0.5});
     bounded.set_state({1.0, 0.5});
@@ -339,7 +339,7 @@ TEST_CASE("Pendulum clips the torque to [-2, 2] and charges the clipped torque",
     CHECK(r.observation[0] == Approx(std::cos(1.0 + 0.05 * theta_dot)).margin(1e-6));
 }
 
-TEST_CASE("Pendulum normalises the angle of its cost into [-pi, pi)", "[rl][envs][pendulum]") {
+TEST_CASE("Pendulum normalises the angle of its cost into -pi..pi", "[rl][envs][pendulum]") {
     gbrl::pendulum turned, plain;
     turned.set_state({0.5 + 4 * k_pi, 0.0});
     plain.set_state({0.5, 0.0});

@@ -135,7 +135,8 @@ template <environment Env> class vector_env {
     /// Everything a checkpoint needs to continue exactly: every copy's environment (its state, time
     /// limit counter and random generator, as bytes: environments are trivially copyable values), the
     /// running episode returns and lengths, and the current observations. Only valid for the same
-    /// build of the same Env.
+    /// build of the same Env. Padding bytes are copied too, so two equal states may give different
+    /// snapshots; restore() only needs them to give equal states.
     [[nodiscard]] nlohmann::json snapshot() const {
         static_assert(std::is_trivially_copyable_v<Env>, "snapshots copy environments as bytes");
         std::vector<std::string> envs;

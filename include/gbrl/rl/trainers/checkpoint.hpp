@@ -4,6 +4,7 @@
 
 #include "gbrl/io/model_file.hpp"
 #include "gbrl/rl/actor_critic.hpp"
+#include "gbrl/rl/trainers/on_policy_config.hpp"
 
 #include <filesystem>
 #include <fstream>

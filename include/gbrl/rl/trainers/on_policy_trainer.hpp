@@ -5,6 +5,7 @@
 // the new trees only.
 
 #include "gbrl/core/rng.hpp"
+#include "gbrl/rl/actor_critic.hpp"
 #include "gbrl/rl/adam.hpp"
 #include "gbrl/rl/buffers/gae.hpp"
 #include "gbrl/rl/distributions/diag_gaussian.hpp"
@@ -72,14 +73,22 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
     /// about every log_interval_seconds and once at the end, and after_rollout after every rollout's
     /// training (where a checkpoint may be taken).
     void train(const progress_callback& on_progress = {}, const std::function<void()>& after_rollout = {}) {
+        train_until(config_.total_steps, on_progress, after_rollout);
+    }
+
+    /// The same, stopping after the first rollout that reaches target steps (at most total_steps). The
+    /// schedules still run over total_steps, so a run stopped here and resumed equals one that never stopped.
+    void train_until(long long target, const progress_callback& on_progress = {},
+                     const std::function<void()>& after_rollout = {}) {
+        target = std::min(target, config_.total_steps);
         const auto start = std::chrono::steady_clock::now();
         auto last_report = start;
-        while (steps_ < config_.total_steps) {
+        while (steps_ < target) {
             collect_rollout();
             train_on_rollout();
             const auto now = std::chrono::steady_clock::now();
             if (std::chrono::duration<double>(now - last_report).count() >= config_.log_interval_seconds ||
-                steps_ >= config_.total_steps) {
+                steps_ >= target) {
                 last_report = now;
                 report(std::chrono::duration<double>(now - start).count() + seconds_before_, on_progress);
             }

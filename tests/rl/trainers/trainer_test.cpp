@@ -1,0 +1,205 @@
+#include <catch2/catch.hpp>
+#include <gbrl/gbrl.hpp>
+#include <gbrl/rl/actor_critic.hpp>
+#include <gbrl/rl/distributions/categorical.hpp>
+#include <gbrl/rl/distributions/diag_gaussian.hpp>
+#include <gbrl/rl/envs/cartpole.hpp>
+#include <gbrl/rl/envs/pendulum.hpp>
+#include <gbrl/rl/envs/time_limit.hpp>
+#include <gbrl/rl/losses/a2c.hpp>
+#include <gbrl/rl/losses/ppo.hpp>
+#include <gbrl/rl/trainers/checkpoint.hpp>
+#include <gbrl/rl/trainers/on_policy_trainer.hpp>
+
+#include <filesystem>
+
+namespace {
+
+using ensemble_type = gbrl::ensemble<gbrl::oblivious<gbrl::cosine>>;
+using cartpole_env = gbrl::time_limit<gbrl::cartpole>;
+using pendulum_env = gbrl::time_limit<gbrl::pendulum>;
+
+gbrl::rl::actor_critic_settings settings_for(const gbrl::rl::on_policy_config& c, int n_numeric, int n_policy) {
+    gbrl::rl::actor_critic_settings s;
+    s.n_numeric = n_numeric;
+    s.n_policy_outputs = n_policy;
+    s.tree.max_depth = c.max_depth;
+    s.tree.n_bins = c.n_bins;
+    s.policy_lr = {gbrl::schedule_kind::constant, c.policy_lr, c.policy_lr, 0};
+    s.value_lr = {gbrl::schedule_kind::constant, c.value_lr, c.value_lr, 0};
+    s.max_policy_grad_norm = c.max_policy_grad_norm;
+    s.max_value_grad_norm = c.max_value_grad_norm;
+    s.n_threads = c.n_threads;
+    return s;
+}
+
+gbrl::rl::ppo ppo_of(const gbrl::rl::on_policy_config& c) {
+    gbrl::rl::ppo loss;
+    loss.clip_range = c.clip_range;
+    loss.ent_coef = c.ent_coef;
+    loss.vf_coef = c.vf_coef;
+    return loss;
+}
+
+/// The paper's CartPole-v1 PPO settings (on_policy_config's defaults) with a shorter budget.
+gbrl::rl::on_policy_config cartpole_config(long long steps, std::uint64_t seed) {
+    gbrl::rl::on_policy_config c;
+    c.total_steps = steps;
+    c.seed = seed;
+    return c;
+}
+
+/// A small Pendulum run that exercises the Gaussian policy, its log_std Adam and reward normalisation.
+gbrl::rl::on_policy_config pendulum_config(long long steps) {
+    gbrl::rl::on_policy_config c;
+    c.env = "Pendulum-v1";
+    c.n_envs = 2;
+    c.n_steps = 64;
+    c.batch_size = 32;
+    c.n_epochs = 2;
+    c.gamma = 0.9147;
+    c.gae_lambda = 0.9376;
+    c.policy_lr = 0.03125;
+    c.value_lr = 0.01315;
+    c.normalize_reward = true;
+    c.total_steps = steps;
+    c.seed = 3;
+    return c;
+}
+
+std::filesystem::path fresh_folder(const char* name) {
+    const auto folder = std::filesystem::temp_directory_path() / name;
+    std::filesystem::remove_all(folder);
+    return folder;
+}
+
+/// The trainer's state without its wall-clock fields and its progress reports, which depend on
+/// when reports fell due, and without the environments' raw bytes, whose padding may differ between
+/// equal states (the environments' states show in the observations, returns and lengths, and their
+/// generators in the episodes that start after the checkpoint).
+nlohmann::json without_timing(nlohmann::json state) {
+    state.erase("seconds");
+    state.erase("history");
+    state["envs"].erase("env_bytes");
+    return state;
+}
+
+} // namespace
+
+TEST_CASE("PPO with the paper's CartPole settings learns well above a random policy in 30k steps",
+          "[rl][trainer][ppo]") {
+    // A random policy averages about 22 steps; this seed and budget reach well over 100 (measured:
+    // see docs/results.md). The bound leaves room for platform differences in libm.
+    const auto config = cartpole_config(30000, 1);
+    using trainer_type = gbrl::rl::on_policy_trainer<gbrl::rl::shared_actor_critic<ensemble_type>,
+                                                     gbrl::rl::categorical, gbrl::rl::ppo, cartpole_env>;
+    trainer_type trainer(config, gbrl::rl::shared_actor_critic<ensemble_type>(settings_for(config, 4, 2)),
+                         gbrl::rl::categorical(2), ppo_of(config), cartpole_env{});
+    trainer.train();
+    const auto& last = trainer.history().back();
+    INFO("mean return of the last 100 episodes: " << last.mean_return);
+    CHECK(last.mean_return > 80);
+    // One tree per minibatch: 1 epoch x 1024 / 64 minibatches per rollout.
+    CHECK(last.trees == (trainer.steps() / 1024) * 16);
+}
+
+TEST_CASE("A2C on CartPole also improves on a random policy", "[rl][trainer][a2c]") {
+    gbrl::rl::on_policy_config config;
+    config.algo = "a2c";
+    config.n_envs = 16;
+    config.n_steps = 8;
+    config.gamma = 0.99;
+    config.gae_lambda = 1;
+    config.policy_lr = 0.13523;
+    config.value_lr = 0.04742;
+    config.vf_coef = 0.5;
+    config.max_policy_grad_norm = 0;
+    config.max_value_grad_norm = 0;
+    config.total_steps = 30000;
+    config.seed = 2;
+    gbrl::rl::a2c loss;
+    loss.vf_coef = config.vf_coef;
+    using trainer_type = gbrl::rl::on_policy_trainer<gbrl::rl::separate_actor_critic<ensemble_type>,
+                                                     gbrl::rl::categorical, gbrl::rl::a2c, cartpole_env>;
+    trainer_type trainer(config, gbrl::rl::separate_actor_critic<ensemble_type>(settings_for(config, 4, 2)),
+                         gbrl::rl::categorical(2), loss, cartpole_env{});
+    trainer.train();
+    const auto& last = trainer.history().back();
+    INFO("mean return of the last 100 episodes: " << last.mean_return);
+    CHECK(last.mean_return > 40);
+    // One tree per rollout in each of the two ensembles.
+    CHECK(last.trees == 2 * (trainer.steps() / 128));
+}
+
+TEST_CASE("a run resumed from a checkpoint continues bit for bit like the uninterrupted run",
+          "[rl][trainer][checkpoint]") {
+    SECTION("CartPole, shared actor-critic") {
+        const auto config = cartpole_config(4096, 5);
+        using ac = gbrl::rl::shared_actor_critic<ensemble_type>;
+        using trainer_type = gbrl::rl::on_policy_trainer<ac, gbrl::rl::categorical, gbrl::rl::ppo, cartpole_env>;
+        const auto settings = settings_for(config, 4, 2);
+        trainer_type whole(config, ac(settings), gbrl::rl::categorical(2), ppo_of(config), cartpole_env{});
+        whole.train();
+
+        trainer_type half(config, ac(settings), gbrl::rl::categorical(2), ppo_of(config), cartpole_env{});
+        half.train_until(2048);
+        const auto folder = fresh_folder("gbrl_checkpoint_cartpole");
+        gbrl::rl::save_checkpoint(half, folder);
+        auto resumed = gbrl::rl::load_checkpoint<trainer_type>(folder, config, settings, gbrl::rl::categorical(2),
+                                                               ppo_of(config), cartpole_env{});
+        REQUIRE(resumed.steps() == 2048);
+        resumed.train();
+
+        REQUIRE(resumed.steps() == whole.steps());
+        CHECK(without_timing(resumed.state_json()) == without_timing(whole.state_json()));
+        const gbrl::row_matrix probe = gbrl::row_matrix::Random(64, 4);
+        CHECK(resumed.model().predict_raw(probe) == whole.model().predict_raw(probe));
+        std::filesystem::remove_all(folder);
+    }
+    SECTION("Pendulum, separate actor-critic, Gaussian policy with reward normalisation") {
+        const auto config = pendulum_config(512);
+        using ac = gbrl::rl::separate_actor_critic<ensemble_type>;
+        using trainer_type = gbrl::rl::on_policy_trainer<ac, gbrl::rl::diag_gaussian, gbrl::rl::ppo, pendulum_env>;
+        const auto settings = settings_for(config, 3, 1);
+        const gbrl::rl::diag_gaussian dist(1, -2);
+        trainer_type whole(config, ac(settings), dist, ppo_of(config), pendulum_env{});
+        whole.train();
+
+        trainer_type half(config, ac(settings), dist, ppo_of(config), pendulum_env{});
+        half.train_until(256);
+        const auto folder = fresh_folder("gbrl_checkpoint_pendulum");
+        gbrl::rl::save_checkpoint(half, folder);
+        auto resumed =
+            gbrl::rl::load_checkpoint<trainer_type>(folder, config, settings, dist, ppo_of(config), pendulum_env{});
+        REQUIRE(resumed.steps() == 256);
+        resumed.train();
+
+        CHECK(resumed.distribution().log_std() == whole.distribution().log_std());
+        CHECK(resumed.distribution().log_std() != std::vector<double>{-2.0});
+        CHECK(without_timing(resumed.state_json()) == without_timing(whole.state_json()));
+        const gbrl::row_matrix probe = gbrl::row_matrix::Random(64, 3);
+        CHECK(resumed.model().predict_raw(probe) == whole.model().predict_raw(probe));
+        std::filesystem::remove_all(folder);
+    }
+}
+
+TEST_CASE("a checkpoint whose settings differ from the run's is rejected", "[rl][trainer][checkpoint]") {
+    const auto config = cartpole_config(1024, 1);
+    using ac = gbrl::rl::shared_actor_critic<ensemble_type>;
+    using trainer_type = gbrl::rl::on_policy_trainer<ac, gbrl::rl::categorical, gbrl::rl::ppo, cartpole_env>;
+    const auto settings = settings_for(config, 4, 2);
+    trainer_type trainer(config, ac(settings), gbrl::rl::categorical(2), ppo_of(config), cartpole_env{});
+    trainer.train();
+    const auto folder = fresh_folder("gbrl_checkpoint_mismatch");
+    gbrl::rl::save_checkpoint(trainer, folder);
+    auto other = config;
+    other.gamma = 0.5;
+    CHECK_THROWS_AS(gbrl::rl::load_checkpoint<trainer_type>(folder, other, settings, gbrl::rl::categorical(2),
+                                                            ppo_of(config), cartpole_env{}),
+                    gbrl::model_file_error);
+    std::filesystem::remove(folder / "trainer.cbor");
+    CHECK_THROWS_AS(gbrl::rl::load_checkpoint<trainer_type>(folder, config, settings, gbrl::rl::categorical(2),
+                                                            ppo_of(config), cartpole_env{}),
+                    gbrl::model_file_error);
+    std::filesystem::remove_all(folder);
+}
