@@ -1,0 +1,38 @@
+# Command-line tests of gbrl_train: a short run with resume, and every bad-input path ending in a
+# clear one-line error.
+if(NOT TARGET gbrl_train)
+  return()
+endif()
+
+set(work ${CMAKE_CURRENT_BINARY_DIR}/work)
+file(MAKE_DIRECTORY ${work})
+file(WRITE ${work}/broken.json "{\"n_envs\": 4,")
+file(WRITE ${work}/unknown_key.json "{\"env\": \"CartPole-v1\", \"n_envz\": 4}")
+
+add_test(NAME gbrl_train.short_run_and_resume
+         COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:gbrl_train> -DWORKDIR=${work}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/train_and_resume.cmake)
+
+function(gbrl_train_error_test name args expect)
+  add_test(NAME gbrl_train.error.${name}
+           COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:gbrl_train> -DWORKDIR=${work} "-DARGS=${args}"
+                   "-DEXPECT=${expect}" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_error.cmake)
+endfunction()
+
+gbrl_train_error_test(unknown_environment "--env Foo-v0" "unknown environment \"Foo-v0\"; known: CartPole-v1")
+gbrl_train_error_test(unknown_algorithm "--algo dqn" "no built-in config for algorithm \"dqn\"")
+gbrl_train_error_test(setting_of_wrong_type "--set n_envs=abc" "bad setting")
+gbrl_train_error_test(unknown_setting "--set nope=1" "unknown setting \"nope\"")
+gbrl_train_error_test(setting_out_of_range "--set gamma=2" "gamma must be in")
+gbrl_train_error_test(bad_learner "--set learner=xgb" "learner must be oblivious or greedy")
+gbrl_train_error_test(malformed_override "--set gamma" "--set expects key=value")
+gbrl_train_error_test(missing_config "--config no_such_file.json" "cannot read config file no_such_file.json")
+gbrl_train_error_test(broken_config "--config broken.json" "is not valid JSON")
+gbrl_train_error_test(config_with_unknown_key "--config unknown_key.json" "unknown setting \"n_envz\"")
+gbrl_train_error_test(unavailable_device "--device cuda" "not available")
+gbrl_train_error_test(resume_without_folder "--resume" "--resume needs --out")
+gbrl_train_error_test(resume_without_checkpoint "--resume --out no_such_run" "cannot read config file")
+gbrl_train_error_test(negative_steps "--steps=-5" "--steps must be positive")
+gbrl_train_error_test(negative_eval_episodes "--eval-episodes=-1" "--eval-episodes must be >= 0")
+gbrl_train_error_test(unknown_flag "--bogus" "bogus")
+set_tests_properties(gbrl_train.short_run_and_resume PROPERTIES TIMEOUT 120)

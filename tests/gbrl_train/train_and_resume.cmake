@@ -1,0 +1,22 @@
+# A short run writes its run folder, and --resume continues it to a larger step budget.
+file(REMOVE_RECURSE ${WORKDIR}/run)
+execute_process(COMMAND ${PROGRAM} --env CartPole-v1 --algo ppo --steps 2048 --eval-episodes 2 --quiet --out run
+                RESULT_VARIABLE status WORKING_DIRECTORY ${WORKDIR})
+if(NOT status EQUAL 0)
+  message(FATAL_ERROR "short training run failed with ${status}")
+endif()
+foreach(file config.json progress.csv curve.svg summary.json checkpoint/model.cbor checkpoint/trainer.cbor)
+  if(NOT EXISTS ${WORKDIR}/run/${file})
+    message(FATAL_ERROR "the run folder lacks ${file}")
+  endif()
+endforeach()
+execute_process(COMMAND ${PROGRAM} --resume --out run --steps 4096 --eval-episodes 0 --quiet
+                RESULT_VARIABLE status WORKING_DIRECTORY ${WORKDIR})
+if(NOT status EQUAL 0)
+  message(FATAL_ERROR "resuming failed with ${status}")
+endif()
+file(READ ${WORKDIR}/run/summary.json summary)
+string(JSON steps GET "${summary}" steps)
+if(NOT steps EQUAL 4096)
+  message(FATAL_ERROR "the resumed run stopped at ${steps} steps, expected 4096")
+endif()
