@@ -12,9 +12,8 @@
 #include <gbrl/rl/distributions/diag_gaussian.hpp>
 #include <gbrl/rl/envs/registry.hpp>
 #include <gbrl/rl/envs/time_limit.hpp>
-#include <gbrl/rl/losses/a2c.hpp>
-#include <gbrl/rl/losses/ppo.hpp>
 #include <gbrl/rl/trainers/checkpoint.hpp>
+#include <gbrl/rl/trainers/from_config.hpp>
 #include <gbrl/rl/trainers/on_policy_trainer.hpp>
 
 #include <chrono>
@@ -24,21 +23,6 @@
 #include <type_traits>
 
 namespace gbrl_train {
-
-inline gbrl::rl::actor_critic_settings actor_critic_settings_of(const gbrl::rl::on_policy_config& c, int n_numeric,
-                                                                int n_policy_outputs) {
-    gbrl::rl::actor_critic_settings s;
-    s.n_numeric = n_numeric;
-    s.n_policy_outputs = n_policy_outputs;
-    s.tree.max_depth = c.max_depth;
-    s.tree.n_bins = c.n_bins;
-    s.policy_lr = {gbrl::schedule_kind::constant, c.policy_lr, c.policy_lr, 0};
-    s.value_lr = {gbrl::schedule_kind::constant, c.value_lr, c.value_lr, 0};
-    s.max_policy_grad_norm = c.max_policy_grad_norm;
-    s.max_value_grad_norm = c.max_value_grad_norm;
-    s.n_threads = c.n_threads;
-    return s;
-}
 
 template <class Trainer, class Env>
 int train_and_record(Trainer& trainer, const Env& prototype, const run_options& options) {
@@ -104,7 +88,7 @@ template <class Ensemble> int run_with(const gbrl::rl::on_policy_config& config,
             const auto dispatch_model = [&](auto loss) -> int {
                 using Loss = decltype(loss);
                 const int n_numeric = static_cast<int>(prototype.observation_space().size());
-                const auto settings = actor_critic_settings_of(config, n_numeric, dist.n_params());
+                const auto settings = gbrl::rl::actor_critic_settings_of(config, n_numeric, dist.n_params());
                 const auto run = [&]<class ActorCritic>(std::type_identity<ActorCritic>) -> int {
                     using Trainer = gbrl::rl::on_policy_trainer<ActorCritic, Dist, Loss, Env>;
                     Trainer trainer = options.resume
@@ -118,20 +102,8 @@ template <class Ensemble> int run_with(const gbrl::rl::on_policy_config& config,
                     return run(std::type_identity<gbrl::rl::shared_actor_critic<Ensemble>>{});
                 return run(std::type_identity<gbrl::rl::separate_actor_critic<Ensemble>>{});
             };
-            if (config.algo == "ppo") {
-                gbrl::rl::ppo loss;
-                loss.clip_range = config.clip_range;
-                loss.clip_range_vf = config.clip_range_vf;
-                loss.ent_coef = config.ent_coef;
-                loss.vf_coef = config.vf_coef;
-                loss.validate();
-                return dispatch_model(loss);
-            }
-            gbrl::rl::a2c loss;
-            loss.ent_coef = config.ent_coef;
-            loss.vf_coef = config.vf_coef;
-            loss.validate();
-            return dispatch_model(loss);
+            if (config.algo == "ppo") return dispatch_model(gbrl::rl::ppo_of(config));
+            return dispatch_model(gbrl::rl::a2c_of(config));
         };
         if constexpr (gbrl::has_discrete_actions<Env>)
             return dispatch_loss(gbrl::rl::categorical(static_cast<int>(prototype.action_space().n)));

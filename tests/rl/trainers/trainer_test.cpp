@@ -9,6 +9,7 @@
 #include <gbrl/rl/losses/a2c.hpp>
 #include <gbrl/rl/losses/ppo.hpp>
 #include <gbrl/rl/trainers/checkpoint.hpp>
+#include <gbrl/rl/trainers/from_config.hpp>
 #include <gbrl/rl/trainers/on_policy_trainer.hpp>
 
 #include <filesystem>
@@ -19,27 +20,8 @@ using ensemble_type = gbrl::ensemble<gbrl::oblivious<gbrl::cosine>>;
 using cartpole_env = gbrl::time_limit<gbrl::cartpole>;
 using pendulum_env = gbrl::time_limit<gbrl::pendulum>;
 
-gbrl::rl::actor_critic_settings settings_for(const gbrl::rl::on_policy_config& c, int n_numeric, int n_policy) {
-    gbrl::rl::actor_critic_settings s;
-    s.n_numeric = n_numeric;
-    s.n_policy_outputs = n_policy;
-    s.tree.max_depth = c.max_depth;
-    s.tree.n_bins = c.n_bins;
-    s.policy_lr = {gbrl::schedule_kind::constant, c.policy_lr, c.policy_lr, 0};
-    s.value_lr = {gbrl::schedule_kind::constant, c.value_lr, c.value_lr, 0};
-    s.max_policy_grad_norm = c.max_policy_grad_norm;
-    s.max_value_grad_norm = c.max_value_grad_norm;
-    s.n_threads = c.n_threads;
-    return s;
-}
-
-gbrl::rl::ppo ppo_of(const gbrl::rl::on_policy_config& c) {
-    gbrl::rl::ppo loss;
-    loss.clip_range = c.clip_range;
-    loss.ent_coef = c.ent_coef;
-    loss.vf_coef = c.vf_coef;
-    return loss;
-}
+using gbrl::rl::actor_critic_settings_of;
+using gbrl::rl::ppo_of;
 
 /// The paper's CartPole-v1 PPO settings (on_policy_config's defaults) with a shorter budget.
 gbrl::rl::on_policy_config cartpole_config(long long steps, std::uint64_t seed) {
@@ -93,7 +75,7 @@ TEST_CASE("PPO with the paper's CartPole settings learns well above a random pol
     const auto config = cartpole_config(30000, 1);
     using trainer_type = gbrl::rl::on_policy_trainer<gbrl::rl::shared_actor_critic<ensemble_type>,
                                                      gbrl::rl::categorical, gbrl::rl::ppo, cartpole_env>;
-    trainer_type trainer(config, gbrl::rl::shared_actor_critic<ensemble_type>(settings_for(config, 4, 2)),
+    trainer_type trainer(config, gbrl::rl::shared_actor_critic<ensemble_type>(actor_critic_settings_of(config, 4, 2)),
                          gbrl::rl::categorical(2), ppo_of(config), cartpole_env{});
     trainer.train();
     const auto& last = trainer.history().back();
@@ -117,11 +99,10 @@ TEST_CASE("A2C on CartPole also improves on a random policy", "[rl][trainer][a2c
     config.max_value_grad_norm = 0;
     config.total_steps = 30000;
     config.seed = 2;
-    gbrl::rl::a2c loss;
-    loss.vf_coef = config.vf_coef;
+    const gbrl::rl::a2c loss = gbrl::rl::a2c_of(config);
     using trainer_type = gbrl::rl::on_policy_trainer<gbrl::rl::separate_actor_critic<ensemble_type>,
                                                      gbrl::rl::categorical, gbrl::rl::a2c, cartpole_env>;
-    trainer_type trainer(config, gbrl::rl::separate_actor_critic<ensemble_type>(settings_for(config, 4, 2)),
+    trainer_type trainer(config, gbrl::rl::separate_actor_critic<ensemble_type>(actor_critic_settings_of(config, 4, 2)),
                          gbrl::rl::categorical(2), loss, cartpole_env{});
     trainer.train();
     const auto& last = trainer.history().back();
@@ -137,7 +118,7 @@ TEST_CASE("a run resumed from a checkpoint continues bit for bit like the uninte
         const auto config = cartpole_config(4096, 5);
         using ac = gbrl::rl::shared_actor_critic<ensemble_type>;
         using trainer_type = gbrl::rl::on_policy_trainer<ac, gbrl::rl::categorical, gbrl::rl::ppo, cartpole_env>;
-        const auto settings = settings_for(config, 4, 2);
+        const auto settings = actor_critic_settings_of(config, 4, 2);
         trainer_type whole(config, ac(settings), gbrl::rl::categorical(2), ppo_of(config), cartpole_env{});
         whole.train();
 
@@ -160,7 +141,7 @@ TEST_CASE("a run resumed from a checkpoint continues bit for bit like the uninte
         const auto config = pendulum_config(512);
         using ac = gbrl::rl::separate_actor_critic<ensemble_type>;
         using trainer_type = gbrl::rl::on_policy_trainer<ac, gbrl::rl::diag_gaussian, gbrl::rl::ppo, pendulum_env>;
-        const auto settings = settings_for(config, 3, 1);
+        const auto settings = actor_critic_settings_of(config, 3, 1);
         const gbrl::rl::diag_gaussian dist(1, -2);
         trainer_type whole(config, ac(settings), dist, ppo_of(config), pendulum_env{});
         whole.train();
@@ -187,7 +168,7 @@ TEST_CASE("a checkpoint whose settings differ from the run's is rejected", "[rl]
     const auto config = cartpole_config(1024, 1);
     using ac = gbrl::rl::shared_actor_critic<ensemble_type>;
     using trainer_type = gbrl::rl::on_policy_trainer<ac, gbrl::rl::categorical, gbrl::rl::ppo, cartpole_env>;
-    const auto settings = settings_for(config, 4, 2);
+    const auto settings = actor_critic_settings_of(config, 4, 2);
     trainer_type trainer(config, ac(settings), gbrl::rl::categorical(2), ppo_of(config), cartpole_env{});
     trainer.train();
     const auto folder = fresh_folder("gbrl_checkpoint_mismatch");
