@@ -9,10 +9,13 @@
 #include <string>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
 using Catch::Contains;
 using gbrl::index_t;
+using gbrl_test::constant;
 
 using greedy_l2 = gbrl::ensemble<gbrl::greedy<gbrl::l2>>;
 using oblivious_cosine = gbrl::ensemble<gbrl::oblivious<gbrl::cosine>>;
@@ -69,8 +72,6 @@ greedy_l2 trained() {
 }
 
 void construct(const gbrl::ensemble_settings& s) { greedy_l2 model(s); }
-
-gbrl::lr_schedule constant(double rate) { return {gbrl::schedule_kind::constant, rate, rate, 0}; }
 
 } // namespace
 

@@ -9,21 +9,17 @@
 #include <string>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
 using gbrl::index_t;
-
-/// prefix followed by the number ("v" and 3 give "v3").
-std::string label(const char* prefix, std::uint64_t number) {
-    std::string text = prefix;
-    text += std::to_string(number);
-    return text;
-}
+using gbrl_test::constant;
+using gbrl_test::label;
 
 using greedy_l2 = gbrl::ensemble<gbrl::greedy<gbrl::l2>>;
 using oblivious_cosine = gbrl::ensemble<gbrl::oblivious<gbrl::cosine>>;
 
-gbrl::lr_schedule constant(double rate) { return {gbrl::schedule_kind::constant, rate, rate, 0}; }
 gbrl::lr_schedule linear(double init, double stop, long long n_trees) {
     return {gbrl::schedule_kind::linear, init, stop, n_trees};
 }

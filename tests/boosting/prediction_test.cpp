@@ -9,16 +9,14 @@
 #include <string>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
 using gbrl::index_t;
-
-/// prefix followed by the number ("v" and 3 give "v3").
-std::string label(const char* prefix, std::uint64_t number) {
-    std::string text = prefix;
-    text += std::to_string(number);
-    return text;
-}
+using gbrl_test::all_conditions;
+using gbrl_test::label;
+using gbrl_test::n_different;
 
 using greedy_l2 = gbrl::ensemble<gbrl::greedy<gbrl::l2>>;
 using greedy_cosine = gbrl::ensemble<gbrl::greedy<gbrl::cosine>>;
@@ -123,23 +121,6 @@ gbrl::row_matrix naive_predict(const Ensemble& model, const gbrl::row_matrix& nu
     }
     return out;
 }
-
-/// Entries that differ (any shape mismatch counts as every entry).
-index_t n_different(const gbrl::row_matrix& a, const gbrl::row_matrix& b) {
-    if (a.rows() != b.rows() || a.cols() != b.cols()) return std::max(a.size(), b.size()) + 1;
-    index_t count = 0;
-    for (index_t k = 0; k < a.size(); ++k) count += a.data()[k] == b.data()[k] ? 0 : 1;
-    return count;
-}
-
-/// Split conditions of the whole forest, whatever its kind.
-std::vector<gbrl::split_condition> all_conditions(const gbrl::greedy_forest& forest) {
-    std::vector<gbrl::split_condition> out;
-    for (const auto& node : forest.nodes())
-        if (node.leaf < 0) out.push_back(node.condition);
-    return out;
-}
-std::vector<gbrl::split_condition> all_conditions(const gbrl::oblivious_forest& forest) { return forest.conditions(); }
 
 template <class Forest> index_t n_categorical_splits(const Forest& forest) {
     index_t count = 0;

@@ -8,18 +8,14 @@
 #include <string>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
 using gbrl::index_t;
+using gbrl_test::uniform_matrix;
 
-/// Rows x 3 numeric inputs uniform in [-1, 1); column 2 is noise the targets ignore.
-gbrl::row_matrix uniform_inputs(gbrl::rng& random, index_t rows) {
-    gbrl::row_matrix x(rows, 3);
-    for (index_t k = 0; k < x.size(); ++k) x.data()[k] = static_cast<float>(2 * random.uniform() - 1);
-    return x;
-}
-
-/// y = sin(3 x0) + 0.5 x1.
+/// y = sin(3 x0) + 0.5 x1 of inputs uniform_matrix(random, rows, 3): column 2 is noise the targets ignore.
 gbrl::row_matrix sine_targets(const gbrl::row_matrix& x) {
     gbrl::row_matrix y(x.rows(), 1);
     for (index_t i = 0; i < x.rows(); ++i) y(i, 0) = static_cast<float>(std::sin(3.0 * x(i, 0)) + 0.5 * x(i, 1));
@@ -80,7 +76,7 @@ double rmse_of_column_means(const gbrl::row_matrix& y) {
 
 TEST_CASE("fitting a fresh ensemble sets the bias to the target mean", "[boosting][fit]") {
     gbrl::rng random(1);
-    const gbrl::row_matrix x = uniform_inputs(random, 500);
+    const gbrl::row_matrix x = uniform_matrix(random, 500, 3);
     gbrl::row_matrix y(500, 2);
     for (index_t i = 0; i < 500; ++i) {
         y(i, 0) = static_cast<float>(3.0 + x(i, 0));
@@ -115,8 +111,8 @@ TEST_CASE("fitting a fresh ensemble sets the bias to the target mean", "[boostin
 
 TEST_CASE("a one-output sine is learnt to a stated train and test RMSE", "[boosting][fit][quality]") {
     gbrl::rng random(2);
-    const gbrl::row_matrix x_train = uniform_inputs(random, 3000);
-    const gbrl::row_matrix x_test = uniform_inputs(random, 1000);
+    const gbrl::row_matrix x_train = uniform_matrix(random, 3000, 3);
+    const gbrl::row_matrix x_test = uniform_matrix(random, 1000, 3);
     const gbrl::row_matrix y_train = sine_targets(x_train);
     const gbrl::row_matrix y_test = sine_targets(x_test);
 
@@ -163,8 +159,8 @@ TEST_CASE("three outputs with a categorical column are learnt to a stated RMSE",
 
 TEST_CASE("minibatch fitting lowers the loss to a stated RMSE", "[boosting][fit][quality]") {
     gbrl::rng random(4);
-    const gbrl::row_matrix x_train = uniform_inputs(random, 3000);
-    const gbrl::row_matrix x_test = uniform_inputs(random, 1000);
+    const gbrl::row_matrix x_train = uniform_matrix(random, 3000, 3);
+    const gbrl::row_matrix x_test = uniform_matrix(random, 1000, 3);
     const gbrl::row_matrix y_train = sine_targets(x_train);
     const gbrl::row_matrix y_test = sine_targets(x_test);
     gbrl::ensemble<gbrl::greedy<gbrl::l2>> model(settings_of(1, 3, 0));
@@ -184,7 +180,7 @@ TEST_CASE("minibatch fitting lowers the loss to a stated RMSE", "[boosting][fit]
 
 TEST_CASE("the training RMSE of a full-batch L2 greedy fit never increases", "[boosting][fit]") {
     gbrl::rng random(5);
-    const gbrl::row_matrix x = uniform_inputs(random, 2000);
+    const gbrl::row_matrix x = uniform_matrix(random, 2000, 3);
     const gbrl::row_matrix y = sine_targets(x);
     gbrl::ensemble<gbrl::greedy<gbrl::l2>> model(settings_of(1, 3, 0));
     gbrl::fit_settings fit;

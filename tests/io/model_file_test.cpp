@@ -17,16 +17,13 @@
 #include <utility>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
 using gbrl::index_t;
-
-/// prefix followed by the number ("v" and 3 give "v3").
-std::string label(const char* prefix, std::uint64_t number) {
-    std::string text = prefix;
-    text += std::to_string(number);
-    return text;
-}
+using gbrl_test::label;
+using gbrl_test::n_different;
 
 using greedy_l2 = gbrl::ensemble<gbrl::greedy<gbrl::l2>>;
 using greedy_cosine = gbrl::ensemble<gbrl::greedy<gbrl::cosine>>;
@@ -121,13 +118,6 @@ template <class Ensemble> Ensemble trained_model(std::uint64_t seed, int steps =
         model.step(b.numeric, b.strings, b.gradients);
     }
     return model;
-}
-
-index_t n_different(const gbrl::row_matrix& a, const gbrl::row_matrix& b) {
-    if (a.rows() != b.rows() || a.cols() != b.cols()) return std::max(a.size(), b.size()) + 1;
-    index_t count = 0;
-    for (index_t k = 0; k < a.size(); ++k) count += a.data()[k] == b.data()[k] ? 0 : 1;
-    return count;
 }
 
 /// Test observations with a few categories no model has seen.

@@ -25,9 +25,13 @@
 #include <type_traits>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
 using gbrl::index_t;
+using gbrl_test::reference_parent;
+using gbrl_test::reference_score;
 using samples_t = std::vector<std::int32_t>;
 
 /// One small random learning problem, binned.
@@ -136,51 +140,6 @@ void partition(const problem& p, const gbrl::split_condition& c, const samples_t
     for (const auto i : node) (goes_right(p, c, i) ? right : left).push_back(i);
 }
 
-std::vector<double> mean_of(const gbrl::row_matrix& g, const samples_t& samples) {
-    std::vector<double> mean(static_cast<std::size_t>(g.cols()), 0.0);
-    for (const auto i : samples)
-        for (index_t d = 0; d < g.cols(); ++d) mean[static_cast<std::size_t>(d)] += g(i, d);
-    for (auto& m : mean) m = samples.empty() ? 0.0 : m / static_cast<double>(samples.size());
-    return mean;
-}
-
-/// n |mu|^2 and sum_i g_i . mu of one side.
-double mass_of(const samples_t& samples, const std::vector<double>& mu) {
-    double s = 0;
-    for (const double m : mu) s += m * m;
-    return static_cast<double>(samples.size()) * s;
-}
-double dots_of(const gbrl::row_matrix& g, const samples_t& samples, const std::vector<double>& mu) {
-    double s = 0;
-    for (const auto i : samples)
-        for (index_t d = 0; d < g.cols(); ++d) s += g(i, d) * mu[static_cast<std::size_t>(d)];
-    return s;
-}
-
-template <class Criterion>
-double literal_score(const gbrl::row_matrix& g, const samples_t& left, const samples_t& right) {
-    const auto mu_l = mean_of(g, left);
-    const auto mu_r = mean_of(g, right);
-    const double mass = mass_of(left, mu_l) + mass_of(right, mu_r);
-    if constexpr (std::is_same_v<Criterion, gbrl::l2>) {
-        return mass;
-    } else {
-        if (mass == 0) return 0;
-        return (dots_of(g, left, mu_l) + dots_of(g, right, mu_r)) / std::sqrt(mass);
-    }
-}
-
-template <class Criterion> double literal_parent(const gbrl::row_matrix& g, const samples_t& node) {
-    const auto mu = mean_of(g, node);
-    const double mass = mass_of(node, mu);
-    if constexpr (std::is_same_v<Criterion, gbrl::l2>) {
-        return mass;
-    } else {
-        if (mass == 0) return 0;
-        return dots_of(g, node, mu) / std::sqrt(mass);
-    }
-}
-
 /// Mean raw gradient of a leaf, 0 for an empty leaf.
 std::vector<float> leaf_of(const problem& p, const samples_t& samples) {
     std::vector<float> leaf(static_cast<std::size_t>(p.raw.cols()), 0.0f);
@@ -213,7 +172,7 @@ int grow_greedy(const problem& p, const std::vector<gbrl::split_condition>& cand
         return id;
     };
     if (depth == p.max_depth) return make_leaf();
-    const double parent = depth == 0 ? 0.0 : literal_parent<Criterion>(p.split, node);
+    const double parent = depth == 0 ? 0.0 : reference_parent<Criterion>(p.split, node);
     const auto min_side = static_cast<std::size_t>(std::max<index_t>(1, p.min_data_in_leaf));
     double best_gain = -std::numeric_limits<double>::infinity();
     const gbrl::split_condition* best = nullptr;
@@ -223,7 +182,7 @@ int grow_greedy(const problem& p, const std::vector<gbrl::split_condition>& cand
         partition(p, c, node, left, right);
         if (left.size() < min_side || right.size() < min_side) continue;
         const double gain =
-            p.weights[static_cast<std::size_t>(c.feature)] * literal_score<Criterion>(p.split, left, right) - parent;
+            p.weights[static_cast<std::size_t>(c.feature)] * reference_score<Criterion>(p.split, left, right) - parent;
         if (gain > best_gain) { // strictly greater: the first (lowest feature, lowest candidate) wins ties
             best_gain = gain;
             best = &c;
@@ -305,7 +264,7 @@ reference_oblivious grow_oblivious(const problem& p, const std::vector<gbrl::spl
                 if (node.empty()) continue;
                 partition(p, c, node, left, right);
                 score +=
-                    p.weights[static_cast<std::size_t>(c.feature)] * literal_score<Criterion>(p.split, left, right);
+                    p.weights[static_cast<std::size_t>(c.feature)] * reference_score<Criterion>(p.split, left, right);
                 invalid = invalid || left.size() < min_side || right.size() < min_side;
                 useful = useful || (!left.empty() && !right.empty());
             }

@@ -17,9 +17,12 @@
 #include <type_traits>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
 using gbrl::index_t;
+using gbrl_test::all_conditions;
 
 constexpr index_t k_rows = 3000;
 constexpr int k_numeric = 4;
@@ -85,15 +88,6 @@ void check_identical(const gbrl::oblivious_forest& a, const gbrl::oblivious_fore
     CHECK(a.level_begin() == b.level_begin());
     CHECK(a.leaf_begin() == b.leaf_begin());
 }
-
-/// Conditions of every tree, for either forest.
-std::vector<gbrl::split_condition> conditions_of(const gbrl::greedy_forest& forest) {
-    std::vector<gbrl::split_condition> conditions;
-    for (const auto& node : forest.nodes())
-        if (!node.is_leaf()) conditions.push_back(node.condition);
-    return conditions;
-}
-std::vector<gbrl::split_condition> conditions_of(const gbrl::oblivious_forest& forest) { return forest.conditions(); }
 
 /// Depth of each greedy tree: the longest root-to-leaf path.
 std::vector<int> greedy_depths(const gbrl::greedy_forest& forest) {
@@ -161,7 +155,7 @@ TEMPLATE_TEST_CASE("the same seed and data give a bit-identical ensemble with on
     CHECK(predicted_one == predicted_two);
 
     // The trees are real ones that use numeric and categorical features.
-    const auto conditions = conditions_of(one.forest());
+    const auto conditions = all_conditions(one.forest());
     const auto categorical = std::count_if(conditions.begin(), conditions.end(),
                                            [](const gbrl::split_condition& c) { return c.feature >= k_numeric; });
     CHECK(conditions.size() >= 3 * 3);

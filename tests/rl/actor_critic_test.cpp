@@ -12,9 +12,13 @@
 #include <type_traits>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
 using gbrl::index_t;
+using gbrl_test::row_norm;
+using gbrl_test::uniform_matrix;
 using oblivious_cosine = gbrl::ensemble<gbrl::oblivious<gbrl::cosine>>;
 using shared = gbrl::rl::shared_actor_critic<oblivious_cosine>;
 using separate = gbrl::rl::separate_actor_critic<oblivious_cosine>;
@@ -37,13 +41,6 @@ gbrl::rl::actor_critic_settings settings_of(double max_policy_norm = 0, double m
     return s;
 }
 
-gbrl::row_matrix observations(gbrl::rng& random, index_t rows) {
-    gbrl::row_matrix x(rows, 2);
-    for (index_t i = 0; i < rows; ++i)
-        for (index_t f = 0; f < 2; ++f) x(i, f) = static_cast<float>(2 * random.uniform() - 1);
-    return x;
-}
-
 /// Gradients that depend on the observations, so trees split; every tenth sample's are huge.
 struct gradients {
     gbrl::row_matrix policy;
@@ -61,12 +58,6 @@ gradients gradients_for(gbrl::rng& random, const gbrl::row_matrix& x, bool with_
     return g;
 }
 
-double row_norm(const gbrl::row_matrix& m, index_t i, index_t cols) {
-    double sum = 0;
-    for (index_t j = 0; j < cols; ++j) sum += static_cast<double>(m(i, j)) * m(i, j);
-    return std::sqrt(sum);
-}
-
 /// Every tree in a model, per ensemble: (shared) or (policy, value).
 template <class Model> std::vector<index_t> trees_per_ensemble(const Model& model) {
     if constexpr (std::is_same_v<Model, shared>)
@@ -80,7 +71,7 @@ template <class Model> std::vector<index_t> trees_per_ensemble(const Model& mode
 TEMPLATE_TEST_CASE("predict_raw has the policy outputs then the value as its last column", "[rl][actor_critic]", shared,
                    separate) {
     gbrl::rng random(51);
-    const gbrl::row_matrix x = observations(random, 64);
+    const gbrl::row_matrix x = uniform_matrix(random, 64, 2);
     TestType model(settings_of());
     const gbrl::row_matrix before = model.predict_raw(x);
     REQUIRE(before.rows() == 64);
@@ -117,7 +108,7 @@ TEMPLATE_TEST_CASE("predict_raw has the policy outputs then the value as its las
 TEMPLATE_TEST_CASE("step adds one tree to the shared ensemble and one to each separate ensemble", "[rl][actor_critic]",
                    shared, separate) {
     gbrl::rng random(52);
-    const gbrl::row_matrix x = observations(random, 100);
+    const gbrl::row_matrix x = uniform_matrix(random, 100, 2);
     TestType model(settings_of());
     const std::vector<index_t> none = trees_per_ensemble(model);
     CHECK(none == std::vector<index_t>(none.size(), 0));
@@ -135,7 +126,7 @@ TEMPLATE_TEST_CASE("step clips each slice's per-sample gradients before the fit"
     gbrl::rng random(53);
     constexpr double k_max_policy = 1.0;
     constexpr double k_max_value = 0.5;
-    const gbrl::row_matrix x = observations(random, 200);
+    const gbrl::row_matrix x = uniform_matrix(random, 200, 2);
     const gradients g = gradients_for(random, x, true);
 
     TestType clipped(settings_of(k_max_policy, k_max_value));
@@ -175,7 +166,7 @@ TEMPLATE_TEST_CASE("step clips each slice's per-sample gradients before the fit"
 
 TEMPLATE_TEST_CASE("an adopted cache brought up to date equals predict_raw", "[rl][actor_critic]", shared, separate) {
     gbrl::rng random(54);
-    const gbrl::row_matrix x = observations(random, 128);
+    const gbrl::row_matrix x = uniform_matrix(random, 128, 2);
     TestType model(settings_of(1.0, 1.0));
     std::vector<std::int32_t> all(128);
     for (std::size_t k = 0; k < all.size(); ++k) all[k] = static_cast<std::int32_t>(k);

@@ -22,16 +22,13 @@
 #include <numbers>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
-constexpr float k_step = 0x1p-16f;
-constexpr double k_fd_tolerance = 1e-7;
-
-/// A multiple of 2^-10 in [lo, hi].
-float on_grid(gbrl::rng& random, int lo, int hi) {
-    const auto span = static_cast<std::uint64_t>((hi - lo) * 1024 + 1);
-    return static_cast<float>(lo) + static_cast<float>(random.below(span)) * 0x1p-10f;
-}
+using gbrl_test::fd_close;
+using gbrl_test::k_fd_step;
+using gbrl_test::on_grid;
 
 std::vector<float> grid_vector(gbrl::rng& random, int n, int lo, int hi) {
     std::vector<float> out(static_cast<std::size_t>(n));
@@ -42,17 +39,13 @@ std::vector<float> grid_vector(gbrl::rng& random, int n, int lo, int hi) {
 /// (f(x + h e_k) - f(x - h e_k)) / 2h with the float parameter k perturbed exactly.
 template <class F> double central_difference(std::vector<float> params, std::size_t k, F&& f) {
     const float x = params[k];
-    params[k] = x + k_step;
-    REQUIRE(static_cast<double>(params[k]) - static_cast<double>(x) == static_cast<double>(k_step));
+    params[k] = x + k_fd_step;
+    REQUIRE(static_cast<double>(params[k]) - static_cast<double>(x) == static_cast<double>(k_fd_step));
     const double up = f(params.data());
-    params[k] = x - k_step;
-    REQUIRE(static_cast<double>(x) - static_cast<double>(params[k]) == static_cast<double>(k_step));
+    params[k] = x - k_fd_step;
+    REQUIRE(static_cast<double>(x) - static_cast<double>(params[k]) == static_cast<double>(k_fd_step));
     const double down = f(params.data());
-    return (up - down) / (2.0 * static_cast<double>(k_step));
-}
-
-bool close(double analytic, double numeric) {
-    return std::abs(analytic - numeric) <= k_fd_tolerance * (1 + std::abs(numeric));
+    return (up - down) / (2.0 * static_cast<double>(k_fd_step));
 }
 
 /// softmax(z)_a computed the obvious way (logits are small, so no shift is needed).
@@ -78,14 +71,14 @@ TEST_CASE("categorical log-prob and entropy gradients equal finite differences",
                     const double fd =
                         central_difference(logits, k, [&](const float* z) { return dist.log_prob(z, &action); });
                     INFO("K = " << k_actions << ", action " << a << ", logit " << k);
-                    CHECK(close(analytic[k], fd));
+                    CHECK(fd_close(analytic[k], fd));
                 }
             }
             dist.entropy_gradient(logits.data(), analytic.data());
             for (std::size_t k = 0; k < analytic.size(); ++k) {
                 const double fd = central_difference(logits, k, [&](const float* z) { return dist.entropy(z); });
                 INFO("K = " << k_actions << ", logit " << k);
-                CHECK(close(analytic[k], fd));
+                CHECK(fd_close(analytic[k], fd));
             }
         }
     }
@@ -115,7 +108,7 @@ TEST_CASE("gaussian log-prob gradients in the mean and the log std equal finite 
                 for (std::size_t k = 0; k < analytic.size(); ++k) {
                     const double fd =
                         central_difference(mean, k, [&](const float* mu) { return dist.log_prob(mu, action.data()); });
-                    CHECK(close(analytic[k], fd));
+                    CHECK(fd_close(analytic[k], fd));
                 }
 
                 // The entropy does not depend on the mean: its gradient there is 0, as is the difference.
@@ -127,7 +120,7 @@ TEST_CASE("gaussian log-prob gradients in the mean and the log std equal finite 
 
                 // log_std is a double parameter vector: perturb a copy of the distribution.
                 dist.log_prob_log_std_gradient(mean.data(), action.data(), analytic.data());
-                const double h = k_step;
+                const double h = k_fd_step;
                 for (std::size_t k = 0; k < analytic.size(); ++k) {
                     gbrl::rl::diag_gaussian up = dist;
                     gbrl::rl::diag_gaussian down = dist;
@@ -136,7 +129,7 @@ TEST_CASE("gaussian log-prob gradients in the mean and the log std equal finite 
                     const double fd =
                         (up.log_prob(mean.data(), action.data()) - down.log_prob(mean.data(), action.data())) /
                         (up.log_std()[k] - down.log_std()[k]);
-                    CHECK(close(analytic[k], fd));
+                    CHECK(fd_close(analytic[k], fd));
                     // The loss relies on d entropy / d log_std_k = 1.
                     const double fd_entropy =
                         (up.entropy(mean.data()) - down.entropy(mean.data())) / (up.log_std()[k] - down.log_std()[k]);

@@ -28,25 +28,18 @@
 #include <type_traits>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
 using gbrl::index_t;
+using gbrl_test::fd_close;
+using gbrl_test::k_fd_step;
+using gbrl_test::on_grid;
 
-constexpr float k_step = 0x1p-16f;
 constexpr double k_vf_coef = 0.871923;
 constexpr double k_clip = 0.2;
 constexpr int k_batch = 48;
-
-bool close(double analytic, double numeric) { return std::abs(analytic - numeric) <= 1e-7 * (1 + std::abs(numeric)); }
-
-/// A multiple of 2^-10 in [lo, hi].
-float on_grid(gbrl::rng& random, double lo, double hi) {
-    const auto first = static_cast<std::int64_t>(std::ceil(lo * 1024));
-    const auto last = static_cast<std::int64_t>(std::floor(hi * 1024));
-    return static_cast<float>(first +
-                              static_cast<std::int64_t>(random.below(static_cast<std::uint64_t>(last - first + 1)))) *
-           0x1p-10f;
-}
 
 double uniform(gbrl::rng& random, double lo, double hi) { return lo + (hi - lo) * random.uniform(); }
 
@@ -133,14 +126,14 @@ template <class Loss, class Dist> double mean_loss(const Loss& loss, const Dist&
 template <class F> double central_difference(minibatch& b, index_t i, int k, F&& f) {
     float& x = k < 0 ? b.values[static_cast<std::size_t>(i)] : b.params(i, k);
     const float original = x;
-    x = original + k_step;
-    REQUIRE(static_cast<double>(x) - original == static_cast<double>(k_step));
+    x = original + k_fd_step;
+    REQUIRE(static_cast<double>(x) - original == static_cast<double>(k_fd_step));
     const double up = f();
-    x = original - k_step;
-    REQUIRE(original - static_cast<double>(x) == static_cast<double>(k_step));
+    x = original - k_fd_step;
+    REQUIRE(original - static_cast<double>(x) == static_cast<double>(k_fd_step));
     const double down = f();
     x = original;
-    return (up - down) / (2.0 * static_cast<double>(k_step));
+    return (up - down) / (2.0 * static_cast<double>(k_fd_step));
 }
 
 /// The losses under test: PPO with and without value clipping, A2C, each with ent_coef 0 and 0.01.
@@ -181,7 +174,7 @@ void check_per_sample_gradients(const Loss& loss, const Dist& dist, gbrl::rng& r
             });
             const double analytic = k < 0 ? g.value[static_cast<std::size_t>(i)] : g.policy(i, k);
             INFO("output " << k << " (-1: value): analytic " << analytic << ", finite difference " << fd);
-            CHECK(close(analytic, fd));
+            CHECK(fd_close(analytic, fd));
         }
     }
 }
@@ -195,7 +188,7 @@ template <class Loss, class Dist> void check_mean_gradients(const Loss& loss, co
             const double fd = k_batch * central_difference(b, i, k, [&] { return mean_loss(loss, dist, b); });
             const double analytic = k < 0 ? g.value[static_cast<std::size_t>(i)] : g.policy(i, k);
             INFO("output " << k << " (-1: value): analytic " << analytic << ", B x finite difference " << fd);
-            CHECK(close(analytic, fd));
+            CHECK(fd_close(analytic, fd));
         }
     }
 }
@@ -208,11 +201,11 @@ template <class Loss> void check_log_std_gradient(const Loss& loss, gbrl::rng& r
     for (std::size_t k = 0; k < 2; ++k) {
         gbrl::rl::diag_gaussian up = dist;
         gbrl::rl::diag_gaussian down = dist;
-        up.log_std()[k] += k_step;
-        down.log_std()[k] -= k_step;
+        up.log_std()[k] += k_fd_step;
+        down.log_std()[k] -= k_fd_step;
         const double fd = (mean_loss(loss, up, b) - mean_loss(loss, down, b)) / (up.log_std()[k] - down.log_std()[k]);
         INFO(describe(loss) << ", log_std " << k << ": analytic " << g.log_std[k] << ", finite difference " << fd);
-        CHECK(close(g.log_std[k], fd));
+        CHECK(fd_close(g.log_std[k], fd));
     }
 }
 

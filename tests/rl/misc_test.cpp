@@ -14,15 +14,12 @@
 #include <span>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
 using gbrl::index_t;
-
-double row_norm(const gbrl::row_matrix& m, index_t i) {
-    double sum = 0;
-    for (index_t j = 0; j < m.cols(); ++j) sum += static_cast<double>(m(i, j)) * m(i, j);
-    return std::sqrt(sum);
-}
+using gbrl_test::row_norm;
 
 /// Mean and variance of the values together with running_moments' prior: a pseudo-sample of weight
 /// 1e-4 with mean 0 and variance 1. Its second moment about the pooled mean m is 1e-4 (1 + m^2).

@@ -19,9 +19,13 @@
 #include <type_traits>
 #include <vector>
 
+#include "support/test_support.hpp"
+
 namespace {
 
 using gbrl::index_t;
+using gbrl_test::reference_parent;
+using gbrl_test::reference_score;
 
 /// Observations, codes and raw gradients of one random batch.
 struct batch {
@@ -47,59 +51,6 @@ batch random_batch(gbrl::rng& random, index_t rows, index_t n_numeric, index_t n
         for (index_t d = 0; d < n_outputs; ++d)
             b.raw(i, d) = static_cast<float>(offset[static_cast<std::size_t>(d)] + 2 * random.uniform() - 1);
     return b;
-}
-
-/// The mean of the split gradients of a set of samples (zero for an empty set).
-std::vector<double> mean_of(const gbrl::row_matrix& g, const std::vector<std::int32_t>& samples) {
-    std::vector<double> mean(static_cast<std::size_t>(g.cols()), 0.0);
-    for (const auto i : samples)
-        for (index_t d = 0; d < g.cols(); ++d) mean[static_cast<std::size_t>(d)] += g(i, d);
-    for (auto& m : mean) m = samples.empty() ? 0.0 : m / static_cast<double>(samples.size());
-    return mean;
-}
-
-double squared_norm(const std::vector<double>& v) {
-    double s = 0;
-    for (const double x : v) s += x * x;
-    return s;
-}
-
-/// sum over i in samples of g_i . mu
-double sum_of_dots(const gbrl::row_matrix& g, const std::vector<std::int32_t>& samples, const std::vector<double>& mu) {
-    double s = 0;
-    for (const auto i : samples)
-        for (index_t d = 0; d < g.cols(); ++d) s += g(i, d) * mu[static_cast<std::size_t>(d)];
-    return s;
-}
-
-/// L2: n_L |mu_L|^2 + n_R |mu_R|^2. Cosine: (sum_L g.mu_L + sum_R g.mu_R) / sqrt(n_L |mu_L|^2 + n_R |mu_R|^2).
-template <class Criterion>
-double brute_score(const gbrl::row_matrix& g, const std::vector<std::int32_t>& left,
-                   const std::vector<std::int32_t>& right) {
-    const std::vector<double> mu_l = mean_of(g, left);
-    const std::vector<double> mu_r = mean_of(g, right);
-    const double mass =
-        static_cast<double>(left.size()) * squared_norm(mu_l) + static_cast<double>(right.size()) * squared_norm(mu_r);
-    if constexpr (std::is_same_v<Criterion, gbrl::l2>) {
-        return mass;
-    } else {
-        const double denominator = std::sqrt(mass);
-        if (denominator == 0) return 0;
-        return (sum_of_dots(g, left, mu_l) + sum_of_dots(g, right, mu_r)) / denominator;
-    }
-}
-
-/// L2: n_P |mu_P|^2. Cosine: sum_P g.mu_P / sqrt(n_P |mu_P|^2).
-template <class Criterion> double brute_parent(const gbrl::row_matrix& g, const std::vector<std::int32_t>& node) {
-    const std::vector<double> mu = mean_of(g, node);
-    const double mass = static_cast<double>(node.size()) * squared_norm(mu);
-    if constexpr (std::is_same_v<Criterion, gbrl::l2>) {
-        return mass;
-    } else {
-        const double denominator = std::sqrt(mass);
-        if (denominator == 0) return 0;
-        return sum_of_dots(g, node, mu) / denominator;
-    }
 }
 
 bool close(double got, double expected, double relative = 1e-9) {
@@ -158,7 +109,7 @@ TEMPLATE_LIST_TEST_CASE("every candidate's histogram score equals the brute-forc
             gbrl::feature_total(hist, binned, 0, total.data());
             CHECK(total[0] == static_cast<double>(node.size()));
             const double parent = Criterion::parent_term(total.data(), n_outputs);
-            CHECK(close(parent, brute_parent<Criterion>(g, node)));
+            CHECK(close(parent, reference_parent<Criterion>(g, node)));
 
             for (index_t f = 0; f < binned.n_features(); ++f) {
                 const bool categorical = binned.is_categorical(f);
@@ -185,7 +136,7 @@ TEMPLATE_LIST_TEST_CASE("every candidate's histogram score equals the brute-forc
                         REQUIRE(left[0] == static_cast<double>(l.size()));
                         REQUIRE(right[0] == static_cast<double>(r.size()));
                         const double score = Criterion::score(left, right, n_outputs);
-                        const double expected = brute_score<Criterion>(g, l, r);
+                        const double expected = reference_score<Criterion>(g, l, r);
                         INFO("feature " << f << " candidate " << candidate << " n_L " << l.size() << " n_R " << r.size()
                                         << ": histogram score " << score << ", brute-force score " << expected);
                         CHECK(close(score, expected));
