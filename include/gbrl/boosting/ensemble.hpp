@@ -79,6 +79,8 @@ class ensemble {
 
     /// Learning rate of output d for the tree with index `tree`.
     [[nodiscard]] double learning_rate(index_t tree, int output) const {
+        detail::require(output >= 0 && output < settings_.n_outputs, "output ", output, " is not one of the ",
+                        settings_.n_outputs, " outputs");
         return slices_[static_cast<std::size_t>(slice_of_output_[static_cast<std::size_t>(output)])].schedule.at(tree);
     }
 
@@ -90,11 +92,20 @@ class ensemble {
     index_t step(const matrix_cref& numeric, const code_cref& codes, const matrix_cref& gradients) {
         return step(feature_view::of(numeric, codes), gradients);
     }
-    /// Observations with categorical strings; categories not yet in the dictionary are added.
+    /// Observations with categorical strings; categories not yet in the dictionary are added, but only
+    /// if the step succeeds (a rejected step leaves the ensemble as it was).
     index_t step(const matrix_cref& numeric, const string_matrix& strings, const matrix_cref& gradients) {
-        const code_matrix codes = categories_.encode(strings, unseen_category::add);
-        return step(feature_view::of(numeric, codes), gradients);
+        category_dictionary staged = categories_;
+        const code_matrix codes = staged.encode(strings, unseen_category::add);
+        std::swap(categories_, staged);
+        try {
+            return step(feature_view::of(numeric, codes), gradients);
+        } catch (...) {
+            std::swap(categories_, staged);
+            throw;
+        }
     }
+    /// Advanced: observations as a view whose storage the caller keeps alive for the call.
     index_t step(const feature_view& features, const matrix_cref& gradients) {
         validate_features(features, false, "step");
         detail::require_finite_matrix(gradients, features.rows(), settings_.n_outputs, "gradients");
@@ -111,6 +122,12 @@ class ensemble {
                                  tree.max_depth, settings_.n_threads};
         tree_type grown = Learner::template grow<Backend, Leaf>(input);
         scale_leaves(grown.leaf_values, n_trees());
+        const auto n_outputs = static_cast<std::size_t>(settings_.n_outputs);
+        for (std::size_t k = 0; k < grown.leaf_values.size(); ++k)
+            detail::require(std::isfinite(grown.leaf_values[k]), "step: leaf ", k / n_outputs, " of output ",
+                            k % n_outputs, " overflows: learning rate ",
+                            learning_rate(n_trees(), static_cast<int>(k % n_outputs)),
+                            " times the mean gradient is not a finite float");
         forest_.append(grown);
         return n_trees() - 1;
     }
@@ -128,6 +145,13 @@ class ensemble {
         return predict(feature_view::of(numeric, codes), {0, n_trees()});
     }
     /// bias + trees [range.first, range.last).
+    [[nodiscard]] row_matrix predict(const matrix_cref& numeric, tree_range range) const {
+        return predict(feature_view::of(numeric), range);
+    }
+    [[nodiscard]] row_matrix predict(const matrix_cref& numeric, const code_cref& codes, tree_range range) const {
+        return predict(feature_view::of(numeric, codes), range);
+    }
+    /// Advanced: observations as a view whose storage the caller keeps alive for the call.
     [[nodiscard]] row_matrix predict(const feature_view& features, tree_range range) const {
         validate_features(features, true, "predict");
         detail::require(range.first >= 0 && range.first <= range.last && range.last <= n_trees(), "tree range [",

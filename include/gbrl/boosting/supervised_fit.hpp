@@ -37,9 +37,11 @@ std::vector<double> fit(Ensemble& model, const matrix_cref& numeric, const code_
     detail::require(settings.iterations >= 0, "iterations must be >= 0, got ", settings.iterations);
     detail::require(settings.batch_size >= 0 && settings.batch_size <= rows, "batch_size must be in [0, ", rows,
                     "], got ", settings.batch_size);
-    if (model.n_trees() == 0) model.set_bias(multi_rmse::initial_bias(targets));
-
-    prediction_cache cache = model.make_cache(numeric, codes);
+    prediction_cache cache = model.make_cache(numeric, codes); // validates the observations first
+    if (model.n_trees() == 0) {
+        model.set_bias(multi_rmse::initial_bias(targets));
+        cache = model.make_cache(numeric, codes);
+    }
     std::vector<std::int32_t> order(static_cast<std::size_t>(rows));
     std::iota(order.begin(), order.end(), 0);
     rng random(model.settings().seed);

@@ -69,11 +69,14 @@ inline std::vector<std::vector<std::int32_t>> categorical_candidates(const featu
         }
     }
     std::vector<std::vector<std::int32_t>> kept(seen.size());
-    if (n_pairs <= max_candidates) {
+    bool fits_bins = true;
+    for (const auto& codes : seen) fits_bins = fits_bins && codes.size() <= static_cast<std::size_t>(k_max_bins);
+    if (n_pairs <= max_candidates && fits_bins) {
         for (std::size_t c = 0; c < seen.size(); ++c)
             for (const auto& [code, stats] : seen[c]) kept[c].push_back(code);
         return kept;
     }
+    max_candidates = std::min(max_candidates, n_pairs);
     std::vector<std::tuple<double, std::size_t, std::int32_t>> ranked; // (-mean, feature, code)
     ranked.reserve(static_cast<std::size_t>(n_pairs));
     for (std::size_t c = 0; c < seen.size(); ++c)
@@ -81,7 +84,9 @@ inline std::vector<std::vector<std::int32_t>> categorical_candidates(const featu
             ranked.emplace_back(-stats.squared_norm_sum / static_cast<double>(stats.count), c, code);
     std::sort(ranked.begin(), ranked.end());
     ranked.resize(static_cast<std::size_t>(max_candidates));
-    for (const auto& [score, c, code] : ranked) kept[c].push_back(code);
+    // Bins are 16-bit: a feature keeps at most k_max_bins categories, the best-ranked ones.
+    for (const auto& [score, c, code] : ranked)
+        if (kept[c].size() < static_cast<std::size_t>(k_max_bins)) kept[c].push_back(code);
     for (auto& codes : kept) std::sort(codes.begin(), codes.end());
     return kept;
 }
@@ -119,8 +124,7 @@ binned_matrix bin_batch(const feature_view& features, const float* split_gradien
     binned.categories =
         detail::categorical_candidates(features, split_gradients, n_outputs, max_categorical_candidates);
     for (index_t c = 0; c < binned.n_categorical; ++c) {
-        auto& codes = binned.categories[static_cast<std::size_t>(c)];
-        if (codes.size() > static_cast<std::size_t>(k_max_bins)) codes.resize(static_cast<std::size_t>(k_max_bins));
+        const auto& codes = binned.categories[static_cast<std::size_t>(c)];
         std::uint16_t* out = binned.bins.data() + (binned.n_numeric + c) * rows;
         for (index_t i = 0; i < rows; ++i) {
             const auto found = std::lower_bound(codes.begin(), codes.end(), features.code(i, c));

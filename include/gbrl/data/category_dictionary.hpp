@@ -29,23 +29,21 @@ class category_dictionary {
     [[nodiscard]] int n_features() const { return static_cast<int>(features_.size()); }
     /// Number of distinct categories seen so far for a feature.
     [[nodiscard]] std::int32_t size(int feature) const {
-        return static_cast<std::int32_t>(features_.at(static_cast<std::size_t>(feature)).names.size());
+        return static_cast<std::int32_t>(table_of(feature).names.size());
     }
     /// The string behind a code.
     [[nodiscard]] const std::string& name(int feature, std::int32_t code) const {
-        const auto& names = features_.at(static_cast<std::size_t>(feature)).names;
+        const auto& names = table_of(feature).names;
         detail::require(code >= 0 && code < static_cast<std::int32_t>(names.size()), "category code ", code,
                         " is not in the dictionary of categorical feature ", feature);
         return names[static_cast<std::size_t>(code)];
     }
     /// All strings of a feature in code order.
-    [[nodiscard]] const std::vector<std::string>& names(int feature) const {
-        return features_.at(static_cast<std::size_t>(feature)).names;
-    }
+    [[nodiscard]] const std::vector<std::string>& names(int feature) const { return table_of(feature).names; }
 
     /// The code of one string.
     std::int32_t encode(int feature, const std::string& value, unseen_category policy) {
-        auto& table = features_.at(static_cast<std::size_t>(feature));
+        auto& table = table_of(feature);
         if (const auto found = table.codes.find(value); found != table.codes.end()) return found->second;
         switch (policy) {
         case unseen_category::add: {
@@ -63,7 +61,7 @@ class category_dictionary {
     }
     /// Lookup only (never adds): k_unseen_category when absent.
     [[nodiscard]] std::int32_t find(int feature, const std::string& value) const {
-        const auto& table = features_.at(static_cast<std::size_t>(feature));
+        const auto& table = table_of(feature);
         const auto found = table.codes.find(value);
         return found == table.codes.end() ? k_unseen_category : found->second;
     }
@@ -101,6 +99,16 @@ class category_dictionary {
     }
 
   private:
+    struct feature_table;
+    [[nodiscard]] const feature_table& table_of(int feature) const {
+        detail::require(feature >= 0 && feature < n_features(), "categorical feature ", feature,
+                        " is not in the dictionary of ", n_features(), " features");
+        return features_[static_cast<std::size_t>(feature)];
+    }
+    feature_table& table_of(int feature) {
+        return const_cast<feature_table&>(static_cast<const category_dictionary&>(*this).table_of(feature));
+    }
+
     struct feature_table {
         std::unordered_map<std::string, std::int32_t> codes;
         std::vector<std::string> names;

@@ -1,7 +1,8 @@
 #pragma once
 // A non-owning view of one batch of observations: numeric columns and categorical codes with the
-// same rows. Built inside gbrl's functions from the caller's Eigen::Ref arguments, so it never
-// outlives the storage it points to.
+// same rows. gbrl builds it inside its functions from their Eigen::Ref arguments, where the storage
+// outlives it. A caller who builds one must keep the storage alive: an Eigen::Ref made from a
+// matrix of another layout (column-major, double) holds a temporary copy that dies with the Ref.
 
 #include "gbrl/core/error.hpp"
 #include "gbrl/data/matrix.hpp"

@@ -13,7 +13,8 @@ namespace gbrl {
 
 /// Models candidate_generator. For a column of n values sorted as v, the thresholds are
 /// v[floor(k n / (n_bins + 1))] for k = 1 .. n_bins, with duplicates removed; so each threshold is a
-/// value of the batch and every split it defines separates samples (as in GBRL's reference).
+/// value of the batch (as in GBRL's reference). The last one may be the column's maximum, which
+/// separates nothing; learners never choose a split with an empty side.
 struct quantile {
     static constexpr std::string_view name = "quantile";
 

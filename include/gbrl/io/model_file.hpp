@@ -138,11 +138,17 @@ void save(const Ensemble& model, const std::filesystem::path& path, file_format 
                                       failure.message());
 }
 
-/// Parses file bytes as JSON (text starting with '{') or CBOR; any parse failure is a model_file_error.
+/// Parses file bytes as JSON (text whose first character after whitespace or a UTF-8 byte-order mark
+/// is '{') or else CBOR; any parse failure is a model_file_error.
 inline nlohmann::json parse_model_bytes(const std::vector<std::uint8_t>& bytes) {
     detail::require<model_file_error>(!bytes.empty(), "model file: the file is empty");
+    std::size_t first = bytes.size() >= 3 && bytes[0] == 0xEF && bytes[1] == 0xBB && bytes[2] == 0xBF ? 3 : 0;
+    while (first < bytes.size() &&
+           (bytes[first] == ' ' || bytes[first] == '\n' || bytes[first] == '\r' || bytes[first] == '\t'))
+        ++first;
     try {
-        if (bytes.front() == '{') return nlohmann::json::parse(bytes.begin(), bytes.end());
+        if (first < bytes.size() && bytes[first] == '{')
+            return nlohmann::json::parse(bytes.begin() + static_cast<std::ptrdiff_t>(first), bytes.end());
         return nlohmann::json::from_cbor(bytes);
     } catch (const nlohmann::json::exception& failure) {
         throw model_file_error(detail::concat("model file: cannot parse: ", failure.what()));

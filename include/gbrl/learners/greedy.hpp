@@ -76,6 +76,11 @@ template <split_criterion Criterion> struct greedy {
 
                 open_node left{left_id, {node.range.begin, middle}, {}};
                 open_node right{left_id + 1, {middle, node.range.end}, {}};
+                if (depth + 1 == input.max_depth) { // the children will be leaves: no histograms
+                    next.push_back(std::move(left));
+                    next.push_back(std::move(right));
+                    continue;
+                }
                 open_node& smaller = left.range.size() <= right.range.size() ? left : right;
                 open_node& larger = &smaller == &left ? right : left;
                 smaller.hist.reset(binned.total_bins(), n_outputs);

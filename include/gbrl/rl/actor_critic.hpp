@@ -5,6 +5,7 @@
 #include "gbrl/boosting/ensemble.hpp"
 #include "gbrl/rl/gradient_clipping.hpp"
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <span>
 #include <string_view>
@@ -24,7 +25,27 @@ struct actor_critic_settings {
     double max_policy_grad_norm = 0; ///< 0: no clipping
     double max_value_grad_norm = 0;  ///< 0: no clipping
     int n_threads = 0;
+
+    void validate() const {
+        detail::require(n_categorical == 0, "actor-critics take numeric observations only for now; got ", n_categorical,
+                        " categorical features");
+        detail::require(n_policy_outputs >= 1, "n_policy_outputs must be >= 1, got ", n_policy_outputs);
+        detail::require(std::isfinite(max_policy_grad_norm) && max_policy_grad_norm >= 0 &&
+                            std::isfinite(max_value_grad_norm) && max_value_grad_norm >= 0,
+                        "gradient-norm bounds must be finite and >= 0 (0: no clipping)");
+    }
 };
+
+/// Throws unless the gradients of a minibatch agree with its observations.
+inline void check_minibatch(const matrix_cref& numeric, const row_matrix& policy_gradients,
+                            const std::vector<float>& value_gradients, int n_policy_outputs) {
+    detail::require<shape_error>(policy_gradients.rows() == numeric.rows() &&
+                                     policy_gradients.cols() == n_policy_outputs &&
+                                     static_cast<index_t>(value_gradients.size()) == numeric.rows(),
+                                 "actor-critic step: ", numeric.rows(), " observations, policy gradients ",
+                                 policy_gradients.rows(), " x ", policy_gradients.cols(), " (expected ",
+                                 n_policy_outputs, " columns), ", value_gradients.size(), " value gradients");
+}
 
 /// The outputs of an actor-critic for a set of samples: policy parameters and values.
 struct actor_critic_outputs {
@@ -44,9 +65,9 @@ template <class Ensemble> class shared_actor_critic {
     };
 
     explicit shared_actor_critic(const actor_critic_settings& settings)
-        : settings_(settings), model_(ensemble_settings_of(settings)) {}
+        : settings_(validated(settings)), model_(ensemble_settings_of(settings)) {}
     shared_actor_critic(const actor_critic_settings& settings, Ensemble model)
-        : settings_(settings), model_(std::move(model)) {
+        : settings_(validated(settings)), model_(std::move(model)) {
         detail::require<shape_error>(model_.n_outputs() == settings.n_policy_outputs + 1,
                                      "a shared actor-critic ensemble needs ", settings.n_policy_outputs + 1,
                                      " outputs, this one has ", model_.n_outputs());
@@ -70,6 +91,7 @@ template <class Ensemble> class shared_actor_critic {
 
     /// Adds one tree fit on [policy gradients, value gradients] after per-slice clipping.
     void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
+        check_minibatch(numeric, policy_gradients, value_gradients, settings_.n_policy_outputs);
         clip_rows(policy_gradients, settings_.max_policy_grad_norm);
         clip_values(value_gradients, settings_.max_value_grad_norm);
         row_matrix gradients(policy_gradients.rows(), policy_gradients.cols() + 1);
@@ -80,6 +102,10 @@ template <class Ensemble> class shared_actor_critic {
     }
 
   private:
+    static const actor_critic_settings& validated(const actor_critic_settings& settings) {
+        settings.validate();
+        return settings;
+    }
     static ensemble_settings ensemble_settings_of(const actor_critic_settings& s) {
         ensemble_settings e;
         e.n_outputs = s.n_policy_outputs + 1;
@@ -120,10 +146,10 @@ template <class Ensemble> class separate_actor_critic {
     };
 
     explicit separate_actor_critic(const actor_critic_settings& settings)
-        : settings_(settings), policy_(settings_of(settings, settings.n_policy_outputs, settings.policy_lr)),
+        : settings_(validated(settings)), policy_(settings_of(settings, settings.n_policy_outputs, settings.policy_lr)),
           value_(settings_of(settings, 1, settings.value_lr)) {}
     separate_actor_critic(const actor_critic_settings& settings, Ensemble policy, Ensemble value)
-        : settings_(settings), policy_(std::move(policy)), value_(std::move(value)) {
+        : settings_(validated(settings)), policy_(std::move(policy)), value_(std::move(value)) {
         detail::require<shape_error>(policy_.n_outputs() == settings.n_policy_outputs && value_.n_outputs() == 1,
                                      "separate actor-critic ensembles need ", settings.n_policy_outputs,
                                      " and 1 outputs");
@@ -166,6 +192,7 @@ template <class Ensemble> class separate_actor_critic {
 
     /// Adds one tree to each ensemble, each fit on its own clipped gradients.
     void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
+        check_minibatch(numeric, policy_gradients, value_gradients, settings_.n_policy_outputs);
         clip_rows(policy_gradients, settings_.max_policy_grad_norm);
         clip_values(value_gradients, settings_.max_value_grad_norm);
         policy_.step(numeric, policy_gradients);
@@ -175,6 +202,10 @@ template <class Ensemble> class separate_actor_critic {
     }
 
   private:
+    static const actor_critic_settings& validated(const actor_critic_settings& settings) {
+        settings.validate();
+        return settings;
+    }
     static ensemble_settings settings_of(const actor_critic_settings& s, int n_outputs, const lr_schedule& lr) {
         ensemble_settings e;
         e.n_outputs = n_outputs;

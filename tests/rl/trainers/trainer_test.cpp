@@ -13,6 +13,7 @@
 #include <gbrl/rl/trainers/on_policy_trainer.hpp>
 
 #include <filesystem>
+#include <fstream>
 
 namespace {
 
@@ -183,4 +184,54 @@ TEST_CASE("a checkpoint whose settings differ from the run's is rejected", "[rl]
                                                             ppo_of(config), cartpole_env{}),
                     gbrl::model_file_error);
     std::filesystem::remove_all(folder);
+}
+
+TEST_CASE("a trainer refuses a distribution that does not fit the model or the environment", "[rl][trainer]") {
+    const auto config = cartpole_config(1024, 1);
+    using ac = gbrl::rl::shared_actor_critic<ensemble_type>;
+    using trainer_type = gbrl::rl::on_policy_trainer<ac, gbrl::rl::categorical, gbrl::rl::ppo, cartpole_env>;
+    CHECK_THROWS_AS(trainer_type(config, ac(actor_critic_settings_of(config, 4, 2)), gbrl::rl::categorical(3),
+                                 ppo_of(config), cartpole_env{}),
+                    gbrl::shape_error);
+    CHECK_THROWS_AS(trainer_type(config, ac(actor_critic_settings_of(config, 4, 3)), gbrl::rl::categorical(3),
+                                 ppo_of(config), cartpole_env{}),
+                    gbrl::shape_error);
+    ac model(actor_critic_settings_of(config, 4, 2));
+    CHECK_THROWS_AS(model.step(gbrl::row_matrix::Zero(8, 4), gbrl::row_matrix::Zero(8, 2), std::vector<float>(3)),
+                    gbrl::shape_error);
+}
+
+TEST_CASE("a damaged or mixed-up checkpoint is refused", "[rl][trainer][checkpoint]") {
+    const auto config = cartpole_config(2048, 1);
+    using ac = gbrl::rl::shared_actor_critic<ensemble_type>;
+    using trainer_type = gbrl::rl::on_policy_trainer<ac, gbrl::rl::categorical, gbrl::rl::ppo, cartpole_env>;
+    const auto settings = actor_critic_settings_of(config, 4, 2);
+    trainer_type trainer(config, ac(settings), gbrl::rl::categorical(2), ppo_of(config), cartpole_env{});
+    trainer.train_until(1024);
+    const auto early = fresh_folder("gbrl_checkpoint_early");
+    gbrl::rl::save_checkpoint(trainer, early);
+    trainer.train();
+    const auto late = fresh_folder("gbrl_checkpoint_late");
+    gbrl::rl::save_checkpoint(trainer, late);
+    const auto load = [&](const std::filesystem::path& folder) {
+        return gbrl::rl::load_checkpoint<trainer_type>(folder, config, settings, gbrl::rl::categorical(2),
+                                                       ppo_of(config), cartpole_env{});
+    };
+    CHECK(load(late).steps() == trainer.steps());
+
+    // The model of one moment beside the trainer state of another.
+    std::filesystem::copy_file(early / "model.cbor", late / "model.cbor",
+                               std::filesystem::copy_options::overwrite_existing);
+    CHECK_THROWS_AS(load(late), gbrl::model_file_error);
+
+    // A flipped byte in the trainer state.
+    std::fstream file(early / "trainer.cbor", std::ios::in | std::ios::out | std::ios::binary);
+    file.seekg(0, std::ios::end);
+    const auto size = static_cast<std::streamoff>(file.tellg());
+    file.seekp(size / 2);
+    file.put('\x5a');
+    file.close();
+    CHECK_THROWS_AS(load(early), gbrl::model_file_error);
+    std::filesystem::remove_all(early);
+    std::filesystem::remove_all(late);
 }

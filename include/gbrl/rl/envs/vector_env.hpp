@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <span>
 #include <string>
+#include <string_view>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -159,7 +160,8 @@ template <environment Env> class vector_env {
                 {"started", started_}};
     }
 
-    /// Puts back what snapshot() saved; throws gbrl::value_error when it does not fit.
+    /// Puts back what snapshot() saved; throws gbrl::value_error when it does not fit. The bytes are
+    /// trusted: a checkpoint guards them with a checksum.
     void restore(const nlohmann::json& saved) {
         try {
             detail::require(saved.at("env").get<std::string>() == Env::k_id, "snapshot of ", saved.at("env").dump(),
@@ -169,9 +171,15 @@ template <environment Env> class vector_env {
                             envs_.size());
             for (std::size_t i = 0; i < envs.size(); ++i) {
                 detail::require(envs[i].size() == 2 * sizeof(Env), "snapshot of copy ", i, " has the wrong size");
+                const auto digit = [&](char c) {
+                    const auto position = std::string_view("0123456789abcdef").find(c);
+                    detail::require(position != std::string_view::npos, "snapshot of copy ", i,
+                                    " has a character that is not a hex digit");
+                    return static_cast<unsigned char>(position);
+                };
                 auto* bytes = reinterpret_cast<unsigned char*>(&envs_[i]);
                 for (std::size_t k = 0; k < sizeof(Env); ++k)
-                    bytes[k] = static_cast<unsigned char>(std::stoi(envs[i].substr(2 * k, 2), nullptr, 16));
+                    bytes[k] = static_cast<unsigned char>(digit(envs[i][2 * k]) << 4 | digit(envs[i][2 * k + 1]));
             }
             returns_ = saved.at("returns").get<std::vector<double>>();
             lengths_ = saved.at("lengths").get<std::vector<index_t>>();

@@ -41,12 +41,19 @@ separate_actor_critic<E> load_models(std::type_identity<separate_actor_critic<E>
 
 namespace gbrl::rl {
 
-/// Writes folder/{model.cbor | policy.cbor, value.cbor} and folder/trainer.cbor (the trainer's state
-/// and its config). Each file is written to a temporary name and renamed.
+/// Writes folder/{model.cbor | policy.cbor, value.cbor} and folder/trainer.cbor: the trainer's state
+/// and config with a checksum, and the models' tree counts, so that loading rejects a damaged state
+/// and a folder whose files come from different moments (a crash between two renames). Each file
+/// is written to a temporary name and renamed.
 template <class Trainer> void save_checkpoint(const Trainer& trainer, const std::filesystem::path& folder) {
-    std::filesystem::create_directories(folder);
+    std::error_code failure;
+    std::filesystem::create_directories(folder, failure);
+    detail::require<model_file_error>(!failure, "cannot create checkpoint folder ", folder.string(), ": ",
+                                      failure.message());
     detail::save_models(trainer.model(), folder);
-    const nlohmann::json document = {{"config", trainer.config()}, {"state", trainer.state_json()}};
+    const nlohmann::json body = {
+        {"config", trainer.config()}, {"state", trainer.state_json()}, {"trees", trainer.model().n_trees()}};
+    const nlohmann::json document = {{"checksum", detail::checksum_of(body)}, {"body", body}};
     const std::vector<std::uint8_t> bytes = nlohmann::json::to_cbor(document);
     const auto temporary = folder / "trainer.cbor.tmp";
     {
@@ -54,32 +61,44 @@ template <class Trainer> void save_checkpoint(const Trainer& trainer, const std:
         out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
         detail::require<model_file_error>(out.good(), "cannot write ", temporary.string());
     }
-    std::filesystem::rename(temporary, folder / "trainer.cbor");
+    std::filesystem::rename(temporary, folder / "trainer.cbor", failure);
+    detail::require<model_file_error>(!failure, "cannot rename ", temporary.string(), ": ", failure.message());
 }
 
 /// A trainer restored from a checkpoint folder. config must match the checkpoint's (total_steps may
-/// differ); every failure is a gbrl::error naming the file.
+/// differ); every failure is a gbrl::model_file_error naming the file.
 template <class Trainer, class Settings, class Dist, class Loss, class Env>
 Trainer load_checkpoint(const std::filesystem::path& folder, const on_policy_config& config, const Settings& settings,
                         const Dist& dist, const Loss& loss, const Env& prototype) {
-    std::ifstream in(folder / "trainer.cbor", std::ios::binary);
-    detail::require<model_file_error>(in.good(), "cannot open checkpoint ", (folder / "trainer.cbor").string());
-    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto path = folder / "trainer.cbor";
     try {
+        std::ifstream in(path, std::ios::binary);
+        detail::require<model_file_error>(in.good(), "cannot open checkpoint ", path.string());
+        const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
         const nlohmann::json document = nlohmann::json::from_cbor(bytes);
-        auto saved = document.at("config").get<on_policy_config>();
+        const nlohmann::json& body = document.at("body");
+        detail::require<model_file_error>(document.at("checksum").get<std::string>() == detail::checksum_of(body),
+                                          "checkpoint ", path.string(), ": checksum mismatch; the file is damaged");
+        auto saved = body.at("config").get<on_policy_config>();
         saved.total_steps = config.total_steps;
-        detail::require<model_file_error>(nlohmann::json(saved) == nlohmann::json(config),
-                                          "checkpoint: its settings differ from this run's (only total_steps "
-                                          "may change on resume)");
+        detail::require<model_file_error>(nlohmann::json(saved) == nlohmann::json(config), "checkpoint ", path.string(),
+                                          ": its settings differ from this run's (only total_steps may change on "
+                                          "resume)");
         using model_type = std::decay_t<decltype(std::declval<const Trainer&>().model())>;
         Trainer trainer(config, detail::load_models(std::type_identity<model_type>{}, folder, settings), dist, loss,
                         prototype);
-        trainer.restore_state(document.at("state"));
+        detail::require<model_file_error>(trainer.model().n_trees() == body.at("trees").get<index_t>(), "checkpoint ",
+                                          folder.string(), ": the model files hold ", trainer.model().n_trees(),
+                                          " trees but the trainer state was saved with ",
+                                          body.at("trees").get<index_t>());
+        trainer.restore_state(body.at("state"));
         return trainer;
+    } catch (const model_file_error&) {
+        throw;
     } catch (const nlohmann::json::exception& failure) {
-        throw model_file_error(
-            detail::concat("checkpoint ", (folder / "trainer.cbor").string(), " is damaged: ", failure.what()));
+        throw model_file_error(detail::concat("checkpoint ", path.string(), " is damaged: ", failure.what()));
+    } catch (const std::exception& failure) {
+        throw model_file_error(detail::concat("checkpoint ", path.string(), " cannot be restored: ", failure.what()));
     }
 }
 

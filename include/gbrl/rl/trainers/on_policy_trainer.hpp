@@ -51,6 +51,16 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         : config_(config), model_(std::move(model)), dist_(std::move(dist)), loss_(loss),
           envs_(config.n_envs, prototype), random_(config.seed) {
         config_.validate();
+        detail::require<shape_error>(dist_.n_params() == model_.n_policy_outputs(), "the distribution needs ",
+                                     dist_.n_params(), " policy outputs, the actor-critic has ",
+                                     model_.n_policy_outputs());
+        if constexpr (k_gaussian)
+            detail::require<shape_error>(envs_.action_space().size() == dist_.action_dim(), Env::k_id, " has ",
+                                         envs_.action_space().size(), "-dimensional actions, the Gaussian policy ",
+                                         dist_.action_dim());
+        else
+            detail::require<shape_error>(envs_.action_space().n == dist_.n_params(), Env::k_id, " has ",
+                                         envs_.action_space().n, " actions, the categorical policy ", dist_.n_params());
         normalizer_.gamma = config_.gamma;
         observations_ = envs_.reset(config_.seed);
         episode_starts_.assign(static_cast<std::size_t>(config_.n_envs), 1);
@@ -112,7 +122,10 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
                 row_matrix x(1, static_cast<index_t>(observation.size()));
                 for (std::size_t j = 0; j < observation.size(); ++j) x(0, static_cast<index_t>(j)) = observation[j];
                 const row_matrix raw = model_.predict_raw(x);
-                dist_.mode(raw.row(0).data(), action.data());
+                row_matrix mode(1, dist_.action_dim());
+                dist_.mode(raw.row(0).data(), mode.data());
+                mode = clipped(mode);
+                std::copy(mode.data(), mode.data() + mode.size(), action.begin());
                 const auto result = env.step(to_env_action(action));
                 episode_return += result.reward;
                 total_length += 1;
