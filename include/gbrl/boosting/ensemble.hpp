@@ -108,28 +108,25 @@ class ensemble {
     /// Advanced: observations as a view whose storage the caller keeps alive for the call.
     index_t step(const feature_view& features, const matrix_cref& gradients) {
         validate_features(features, false, "step");
-        detail::require_finite_matrix(gradients, features.rows(), settings_.n_outputs, "gradients");
-        row_matrix split_gradients;
-        criterion_type::prepare(gradients, split_gradients);
-        const tree_settings& tree = settings_.tree;
-        const index_t max_categorical = tree.max_categorical_candidates > 0
-                                            ? tree.max_categorical_candidates
-                                            : index_t{settings_.n_categorical} * tree.n_bins;
-        const binned_matrix binned = bin_batch<Generator>(features, split_gradients.data(), settings_.n_outputs,
-                                                          tree.n_bins, max_categorical, settings_.n_threads);
-        const growth_input input{binned,         split_gradients,
-                                 gradients,      split_constraints{tree.min_data_in_leaf, feature_weights_},
-                                 tree.max_depth, settings_.n_threads};
-        tree_type grown = Learner::template grow<Backend, Leaf>(input);
-        scale_leaves(grown.leaf_values, n_trees());
-        const auto n_outputs = static_cast<std::size_t>(settings_.n_outputs);
-        for (std::size_t k = 0; k < grown.leaf_values.size(); ++k)
-            detail::require(std::isfinite(grown.leaf_values[k]), "step: leaf ", k / n_outputs, " of output ",
-                            k % n_outputs, " overflows: learning rate ",
-                            learning_rate(n_trees(), static_cast<int>(k % n_outputs)),
-                            " times the mean gradient is not a finite float");
-        forest_.append(grown);
-        return n_trees() - 1;
+        return grow_and_append(features, bin_numeric<Generator>(features, settings_.tree.n_bins, settings_.n_threads),
+                               gradients);
+    }
+
+    /// Numeric bins of a batch for several steps on the same observations (a full-batch supervised
+    /// fit): thresholds depend on the observations alone, so they need not be computed per tree.
+    [[nodiscard]] binned_matrix bin_numeric_features(const feature_view& features) const {
+        validate_features(features, false, "bin_numeric_features");
+        return bin_numeric<Generator>(features, settings_.tree.n_bins, settings_.n_threads);
+    }
+    /// A step on observations whose numeric bins came from bin_numeric_features of the same view;
+    /// the tree is the one step(features, gradients) would grow.
+    index_t step(const feature_view& features, const binned_matrix& numeric_bins, const matrix_cref& gradients) {
+        validate_features(features, false, "step");
+        detail::require<shape_error>(numeric_bins.rows == features.rows() &&
+                                         numeric_bins.n_numeric == features.n_numeric() &&
+                                         numeric_bins.n_categorical == features.n_categorical(),
+                                     "step: the numeric bins were made for another batch");
+        return grow_and_append(features, numeric_bins, gradients);
     }
 
     /// bias + every tree, rows x D.
@@ -206,6 +203,30 @@ class ensemble {
     }
 
   private:
+    index_t grow_and_append(const feature_view& features, binned_matrix binned, const matrix_cref& gradients) {
+        detail::require_finite_matrix(gradients, features.rows(), settings_.n_outputs, "gradients");
+        row_matrix split_gradients;
+        criterion_type::prepare(gradients, split_gradients);
+        const tree_settings& tree = settings_.tree;
+        const index_t max_categorical = tree.max_categorical_candidates > 0
+                                            ? tree.max_categorical_candidates
+                                            : index_t{settings_.n_categorical} * tree.n_bins;
+        bin_categorical(binned, features, split_gradients.data(), settings_.n_outputs, max_categorical);
+        const growth_input input{binned,         split_gradients,
+                                 gradients,      split_constraints{tree.min_data_in_leaf, feature_weights_},
+                                 tree.max_depth, settings_.n_threads};
+        tree_type grown = Learner::template grow<Backend, Leaf>(input);
+        scale_leaves(grown.leaf_values, n_trees());
+        const auto n_outputs = static_cast<std::size_t>(settings_.n_outputs);
+        for (std::size_t k = 0; k < grown.leaf_values.size(); ++k)
+            detail::require(std::isfinite(grown.leaf_values[k]), "step: leaf ", k / n_outputs, " of output ",
+                            k % n_outputs, " overflows: learning rate ",
+                            learning_rate(n_trees(), static_cast<int>(k % n_outputs)),
+                            " times the mean gradient is not a finite float");
+        forest_.append(grown);
+        return n_trees() - 1;
+    }
+
     static ensemble_settings validated(ensemble_settings settings) {
         settings.validate();
         return settings;

@@ -52,10 +52,14 @@ std::vector<double> fit(Ensemble& model, const matrix_cref& numeric, const code_
     std::vector<double> history;
     history.reserve(static_cast<std::size_t>(settings.iterations));
 
+    // Full-batch fits step on the same observations every time: their numeric bins are made once.
+    const feature_view whole = feature_view::of(cache.numeric(), cache.codes());
+    const binned_matrix whole_numeric_bins =
+        settings.batch_size == 0 && settings.iterations > 0 ? model.bin_numeric_features(whole) : binned_matrix{};
     for (index_t it = 0; it < settings.iterations; ++it) {
         if (settings.batch_size == 0) {
             multi_rmse::gradients(cache.predictions(), targets, order, gradients);
-            model.step(feature_view::of(cache.numeric(), cache.codes()), gradients);
+            model.step(whole, whole_numeric_bins, gradients);
         } else {
             const auto batch = static_cast<std::size_t>(settings.batch_size);
             if (next + batch > order.size()) {

@@ -93,21 +93,18 @@ inline std::vector<std::vector<std::int32_t>> categorical_candidates(const featu
 
 } // namespace detail
 
-/// Bins a batch: thresholds from Generator over each numeric column of this batch (at most n_bins),
-/// categorical candidates as in detail::categorical_candidates. split_gradients (rows x n_outputs,
-/// row-major) are read only to rank categories.
+/// The numeric half of binning: thresholds from Generator over each numeric column of this batch
+/// (at most n_bins) and the numeric bins. It depends on the observations only, so steps on the same
+/// batch may share it (see bin_categorical). The categorical columns are left for bin_categorical.
 template <candidate_generator Generator>
-binned_matrix bin_batch(const feature_view& features, const float* split_gradients, index_t n_outputs, int n_bins,
-                        index_t max_categorical_candidates, int n_threads) {
+binned_matrix bin_numeric(const feature_view& features, int n_bins, int n_threads) {
     binned_matrix binned;
     binned.rows = features.rows();
     binned.n_numeric = features.n_numeric();
     binned.n_categorical = features.n_categorical();
     const index_t rows = binned.rows;
-    const index_t n_features = binned.n_features();
-    binned.bins.resize(static_cast<std::size_t>(rows * n_features));
+    binned.bins.resize(static_cast<std::size_t>(rows * binned.n_features()));
     binned.thresholds.resize(static_cast<std::size_t>(binned.n_numeric));
-
     parallel_for(0, binned.n_numeric, n_threads, rows * binned.n_numeric * 16, [&](index_t f) {
         std::vector<float> column(static_cast<std::size_t>(rows));
         for (index_t i = 0; i < rows; ++i) column[static_cast<std::size_t>(i)] = features.numeric(i, f);
@@ -120,7 +117,14 @@ binned_matrix bin_batch(const feature_view& features, const float* split_gradien
                                                 thresholds.begin());
         }
     });
+    return binned;
+}
 
+/// The categorical half: candidates as in detail::categorical_candidates (split_gradients, rows x
+/// n_outputs row-major, rank them), the categorical bins, and every feature's bin offsets.
+inline void bin_categorical(binned_matrix& binned, const feature_view& features, const float* split_gradients,
+                            index_t n_outputs, index_t max_categorical_candidates) {
+    const index_t rows = binned.rows;
     binned.categories =
         detail::categorical_candidates(features, split_gradients, n_outputs, max_categorical_candidates);
     for (index_t c = 0; c < binned.n_categorical; ++c) {
@@ -132,7 +136,7 @@ binned_matrix bin_batch(const feature_view& features, const float* split_gradien
             out[i] = is_candidate ? static_cast<std::uint16_t>(found - codes.begin() + 1) : 0;
         }
     }
-
+    const index_t n_features = binned.n_features();
     binned.bin_offset.assign(static_cast<std::size_t>(n_features + 1), 0);
     for (index_t f = 0; f < n_features; ++f) {
         const index_t bins =
@@ -141,6 +145,14 @@ binned_matrix bin_batch(const feature_view& features, const float* split_gradien
                 : static_cast<index_t>(binned.categories[static_cast<std::size_t>(f - binned.n_numeric)].size()) + 1;
         binned.bin_offset[static_cast<std::size_t>(f + 1)] = binned.bin_offset[static_cast<std::size_t>(f)] + bins;
     }
+}
+
+/// Bins a batch: bin_numeric then bin_categorical.
+template <candidate_generator Generator>
+binned_matrix bin_batch(const feature_view& features, const float* split_gradients, index_t n_outputs, int n_bins,
+                        index_t max_categorical_candidates, int n_threads) {
+    binned_matrix binned = bin_numeric<Generator>(features, n_bins, n_threads);
+    bin_categorical(binned, features, split_gradients, n_outputs, max_categorical_candidates);
     return binned;
 }
 
