@@ -109,6 +109,15 @@ parity_report check_reference(const json& file) {
 TEST_CASE("every environment with a reference file reproduces Gymnasium's trajectories", "[rl][envs][parity]") {
     const fs::path dir = reference_dir();
     INFO("reference folder: " << dir.string());
+    const char* chosen = std::getenv("GBRL_ENV_REFERENCE_DIR");
+    if ((chosen == nullptr || *chosen == '\0') && !fs::is_directory(dir)) {
+        // A checkout without the shared reference folder beside it: say so loudly, but only a folder
+        // that was asked for explicitly must exist.
+        WARN("no reference trajectories at " << dir.string()
+                                             << "; set GBRL_ENV_REFERENCE_DIR to check environment parity");
+        std::cout << "environment parity: SKIPPED, no reference folder at " << dir.string() << '\n';
+        return;
+    }
     REQUIRE(fs::is_directory(dir));
     std::vector<fs::path> files;
     for (const auto& entry : fs::directory_iterator(dir))
