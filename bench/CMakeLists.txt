@@ -1,12 +1,27 @@
-# Benchmarks. Each one that compares against another library is built only where that library is
-# found, so a plain build of gbrl never needs it.
+# Benchmarks. gbrl_bench is always built; its XGBoost figures, and the XGBoost comparison program,
+# only where XGBoost is found, so a plain build of gbrl never needs it.
 
+find_package(CLI11 2 REQUIRED CONFIG)
 find_library(GBRL_XGBOOST_LIBRARY NAMES xgboost)
 find_path(GBRL_XGBOOST_INCLUDE_DIR NAMES xgboost/c_api.h)
 if(GBRL_XGBOOST_LIBRARY AND GBRL_XGBOOST_INCLUDE_DIR)
+  set(GBRL_BENCH_XGBOOST ON)
+else()
+  set(GBRL_BENCH_XGBOOST OFF)
+  message(STATUS "gbrl: XGBoost (libxgboost and xgboost/c_api.h) not found; gbrl_bench runs without its XGBoost "
+                 "figures and gbrl_bench_xgboost is skipped")
+endif()
+
+add_executable(gbrl_bench gbrl_bench.cpp)
+target_link_libraries(gbrl_bench PRIVATE gbrl::gbrl gbrl_warnings CLI11::CLI11)
+# The results name the commit they were measured on, wherever the program is run from.
+target_compile_definitions(gbrl_bench PRIVATE GBRL_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(GBRL_BENCH_XGBOOST)
+  target_compile_definitions(gbrl_bench PRIVATE GBRL_BENCH_WITH_XGBOOST)
+  target_include_directories(gbrl_bench SYSTEM PRIVATE ${GBRL_XGBOOST_INCLUDE_DIR})
+  target_link_libraries(gbrl_bench PRIVATE ${GBRL_XGBOOST_LIBRARY})
+
   add_executable(gbrl_bench_xgboost xgboost_comparison.cpp)
   target_include_directories(gbrl_bench_xgboost SYSTEM PRIVATE ${GBRL_XGBOOST_INCLUDE_DIR})
   target_link_libraries(gbrl_bench_xgboost PRIVATE gbrl::gbrl gbrl_warnings ${GBRL_XGBOOST_LIBRARY})
-else()
-  message(STATUS "gbrl: XGBoost (libxgboost and xgboost/c_api.h) not found; skipping gbrl_bench_xgboost")
 endif()

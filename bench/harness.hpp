@@ -164,11 +164,11 @@ inline std::vector<timing> measure_interleaved(std::span<const std::function<voi
     return measure_cases(cases, settings);
 }
 
+/// Written by keep(): a volatile store the optimiser must make, so the value must be computed.
+inline volatile float kept_value = 0;
+
 /// Keeps a result alive in the optimiser's eyes, so that a timed call is not removed as dead code.
-inline void keep(float value) {
-    static volatile float sink;
-    sink = value;
-}
+inline void keep(float value) { kept_value = value; }
 
 inline void to_json(nlohmann::json& out, const timing& t) {
     out = {{"median_s", t.median},

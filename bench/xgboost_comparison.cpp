@@ -10,13 +10,12 @@
 //   gbrl_bench_xgboost [result.json] [repetitions]
 
 #include "harness.hpp"
+#include "xgboost_runner.hpp"
 
 #include <gbrl/gbrl.hpp>
-#include <xgboost/c_api.h>
 
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <functional>
 #include <numbers>
 #include <stdexcept>
@@ -24,6 +23,8 @@
 #include <vector>
 
 namespace {
+
+namespace xgb = gbrl::bench::xgb;
 
 constexpr int k_trees = 200;
 constexpr int k_max_depth = 4;
@@ -93,102 +94,27 @@ gbrl_model fit_gbrl(const data_set& train, int n_threads) {
     return model;
 }
 
-// ---- XGBoost, through its C API ----------------------------------------------------------------
-
-void check(int status, const char* call) {
-    if (status != 0) throw std::runtime_error(std::string(call) + " failed: " + XGBGetLastError());
-}
-
-// Owning handles, so that an exception thrown between two calls frees what was made.
-class xgb_matrix {
-  public:
-    xgb_matrix() = default;
-    xgb_matrix(const xgb_matrix&) = delete;
-    xgb_matrix& operator=(const xgb_matrix&) = delete;
-    ~xgb_matrix() {
-        if (handle_ != nullptr) XGDMatrixFree(handle_);
-    }
-    DMatrixHandle* out() { return &handle_; }
-    [[nodiscard]] DMatrixHandle get() const { return handle_; }
-
-  private:
-    DMatrixHandle handle_ = nullptr;
-};
-
-class xgb_booster {
-  public:
-    xgb_booster() = default;
-    xgb_booster(const xgb_booster&) = delete;
-    xgb_booster& operator=(const xgb_booster&) = delete;
-    ~xgb_booster() {
-        if (handle_ != nullptr) XGBoosterFree(handle_);
-    }
-    BoosterHandle* out() { return &handle_; }
-    [[nodiscard]] BoosterHandle get() const { return handle_; }
-
-  private:
-    BoosterHandle handle_ = nullptr;
-};
-
-void make_matrix(const gbrl::row_matrix& features, int n_threads, xgb_matrix& out) {
-    // NaN marks missing values; the data has none, so every value is a real feature value.
-    check(XGDMatrixCreateFromMat_omp(features.data(), static_cast<bst_ulong>(features.rows()),
-                                     static_cast<bst_ulong>(features.cols()), std::nanf(""), out.out(), n_threads),
-          "XGDMatrixCreateFromMat_omp");
-}
+// ---- XGBoost, through its C API (xgboost_runner.hpp) --------------------------------------------
 
 // The training matrix is made inside the fit, because XGBoost caches its quantile sketch and bin
 // indices in the DMatrix: reusing one matrix across repetitions would leave them out of every fit
 // after the first. It lives as long as the booster that was created on it.
 struct xgb_fit {
-    xgb_matrix train;
-    xgb_booster booster;
+    xgb::matrix train;
+    xgb::booster booster;
 };
 
 void fit_xgboost(const data_set& train, float base_score, int n_threads, xgb_fit& out) {
-    make_matrix(train.features, n_threads, out.train);
-    check(XGDMatrixSetFloatInfo(out.train.get(), "label", train.targets.data(),
-                                static_cast<bst_ulong>(train.targets.rows())),
-          "XGDMatrixSetFloatInfo");
-    DMatrixHandle cached[] = {out.train.get()};
-    check(XGBoosterCreate(cached, 1, out.booster.out()), "XGBoosterCreate");
-    char base_score_text[32];
-    std::snprintf(base_score_text, sizeof base_score_text, "%.9g", static_cast<double>(base_score));
-    const std::string threads = std::to_string(n_threads);
-    const std::pair<const char*, const char*> parameters[] = {
-        {"validate_parameters", "1"}, // a misspelt parameter becomes a warning, not a silent default
-        {"objective", "reg:squarederror"},
-        {"tree_method", "hist"},
-        {"max_depth", "4"},
-        {"eta", "0.1"},
-        {"max_bin", "256"},
-        {"lambda", "0"},
-        {"min_child_weight", "0"},
-        {"base_score", base_score_text},
-        {"nthread", threads.c_str()},
-    };
-    for (const auto& [name, value] : parameters)
-        check(XGBoosterSetParam(out.booster.get(), name, value), "XGBoosterSetParam");
-    for (int iteration = 0; iteration < k_trees; ++iteration)
-        check(XGBoosterUpdateOneIter(out.booster.get(), iteration, out.train.get()), "XGBoosterUpdateOneIter");
-}
-
-std::vector<float> predict_xgboost(const xgb_booster& booster, const gbrl::row_matrix& features, int n_threads) {
-    xgb_matrix matrix;
-    make_matrix(features, n_threads, matrix);
-    const char* config = R"({"type": 0, "training": false, "iteration_begin": 0, "iteration_end": 0,
-                             "strict_shape": false})";
-    const bst_ulong* shape = nullptr;
-    bst_ulong dimensions = 0;
-    const float* result = nullptr;
-    check(XGBoosterPredictFromDMatrix(booster.get(), matrix.get(), config, &shape, &dimensions, &result),
-          "XGBoosterPredictFromDMatrix");
-    bst_ulong size = 1;
-    for (bst_ulong k = 0; k < dimensions; ++k) size *= shape[k];
-    if (size != static_cast<bst_ulong>(features.rows()))
-        throw std::runtime_error("XGBoost returned " + std::to_string(size) + " predictions for " +
-                                 std::to_string(features.rows()) + " rows");
-    return {result, result + size};
+    xgb::make_matrix(train.features, n_threads, out.train);
+    xgb::set_labels(out.train, train.targets);
+    xgb::hist_settings settings;
+    settings.max_depth = k_max_depth;
+    settings.max_bin = k_bins;
+    settings.eta = k_learning_rate;
+    settings.base_score = base_score;
+    settings.n_threads = n_threads;
+    xgb::make_booster(out.train, settings, out.booster);
+    for (int iteration = 0; iteration < k_trees; ++iteration) xgb::update_one_iter(out.booster, iteration, out.train);
 }
 
 // ---- the comparison ----------------------------------------------------------------------------
@@ -209,17 +135,10 @@ accuracy gbrl_accuracy(const gbrl_model& model, const data_set& train, const dat
     return {rmse(on_train.data(), train.targets), rmse(on_test.data(), test.targets), rmse(on_test.data(), test.clean)};
 }
 
-accuracy xgboost_accuracy(const xgb_booster& booster, const data_set& train, const data_set& test, int n_threads) {
-    const std::vector<float> on_train = predict_xgboost(booster, train.features, n_threads);
-    const std::vector<float> on_test = predict_xgboost(booster, test.features, n_threads);
+accuracy xgboost_accuracy(const xgb::booster& booster, const data_set& train, const data_set& test, int n_threads) {
+    const std::vector<float> on_train = xgb::predict(booster, train.features, n_threads);
+    const std::vector<float> on_test = xgb::predict(booster, test.features, n_threads);
     return {rmse(on_train.data(), train.targets), rmse(on_test.data(), test.targets), rmse(on_test.data(), test.clean)};
-}
-
-std::string utc_now() {
-    const std::time_t now = std::time(nullptr);
-    char text[32];
-    std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-    return text;
 }
 
 int run(int argc, char** argv) {
@@ -234,10 +153,7 @@ int run(int argc, char** argv) {
     const data_set test = make_data(k_test_rows, random);
     // The value gbrl::fit gives the bias, handed to XGBoost as base_score, so both start equal.
     const float base_score = gbrl::multi_rmse::initial_bias(train.targets)[0];
-    int major = 0, minor = 0, patch = 0;
-    XGBoostVersion(&major, &minor, &patch);
-    const std::string xgboost_version =
-        std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(patch);
+    const std::string xgboost_version = xgb::version();
 
     std::printf("gbrl greedy<l2> vs XGBoost %s hist: %lld train rows, %lld test rows, %lld features, %d trees\n",
                 xgboost_version.c_str(), static_cast<long long>(k_train_rows), static_cast<long long>(k_test_rows),
@@ -306,7 +222,7 @@ int run(int argc, char** argv) {
 
     const nlohmann::json result = {
         {"benchmark", "xgboost_comparison"},
-        {"date_utc", utc_now()},
+        {"date_utc", gbrl::bench::utc_now()},
         {"machine", machine},
         {"load_average_1min_after", gbrl::bench::load_average()},
         {"xgboost_version", xgboost_version},
