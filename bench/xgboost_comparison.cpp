@@ -247,9 +247,10 @@ int run(int argc, char** argv) {
         {"repeat", repeat},
         {"timing", timing_json},
         {"timing_covers",
-         "gbrl: building the ensemble and gbrl::fit, which per tree computes gradients, standardises them, bins the "
-         "whole batch afresh (sorting every column for its quantile thresholds), grows the tree, updates the "
-         "training-set prediction cache and computes the training RMSE. XGBoost: creating the training DMatrix, "
+         "gbrl: building the ensemble and gbrl::fit, which for a full-batch fit bins the numeric features once "
+         "(quantile thresholds from each sorted column, then bin indices) and per tree computes gradients, "
+         "standardises them, grows the tree, updates the training-set prediction cache and computes the training "
+         "RMSE. XGBoost: creating the training DMatrix, "
          "setting labels and parameters, creating the booster and 200 XGBoosterUpdateOneIter calls (its quantile "
          "sketch and bin indices are built once, in the first iteration). Prediction on the test set is not timed."},
     };
