@@ -128,6 +128,10 @@ int main(int argc, char** argv) {
         nlohmann::json json;
         if (resume) {
             gbrl::detail::require(!out.empty(), "--resume needs --out, the run folder to continue");
+            gbrl::detail::require(app.count("--env") == 0 && app.count("--algo") == 0 && config_path.empty() &&
+                                      seed < 0 && overrides.empty(),
+                                  "--resume continues a run with its own settings; only --steps, --eval-episodes "
+                                  "and --quiet may be given with it");
             json = read_json_file((std::filesystem::path(out) / "config.json").string());
         } else {
             json = config_path.empty() ? builtin_config(env, algo) : read_json_file(config_path);
@@ -142,7 +146,8 @@ int main(int argc, char** argv) {
                                         (config.env + "-" + config.algo + "-seed" + std::to_string(config.seed))
                                   : std::filesystem::path(out);
         std::filesystem::create_directories(options.out);
-        if (!resume) std::ofstream(options.out / "config.json") << nlohmann::json(config).dump(2) << '\n';
+        // The resolved settings, rewritten on resume so the folder states the run's current step budget.
+        std::ofstream(options.out / "config.json") << nlohmann::json(config).dump(2) << '\n';
         if (!quiet)
             std::printf("gbrl_train: %s %s, %s actor-critic, %s trees (%s), %lld steps, seed %llu -> %s\n",
                         config.env.c_str(), config.algo.c_str(), config.actor_critic.c_str(), config.learner.c_str(),

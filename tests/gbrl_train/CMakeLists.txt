@@ -32,6 +32,7 @@ gbrl_train_error_test(config_with_unknown_key "--config unknown_key.json" "unkno
 gbrl_train_error_test(unavailable_device "--device cuda" "not available")
 gbrl_train_error_test(resume_without_folder "--resume" "--resume needs --out")
 gbrl_train_error_test(resume_without_checkpoint "--resume --out no_such_run" "cannot read config file")
+gbrl_train_error_test(resume_with_other_settings "--resume --out run --env Acrobot-v1" "only --steps")
 gbrl_train_error_test(negative_steps "--steps=-5" "--steps must be positive")
 gbrl_train_error_test(negative_eval_episodes "--eval-episodes=-1" "--eval-episodes must be >= 0")
 gbrl_train_error_test(unknown_flag "--bogus" "bogus")
