@@ -319,6 +319,14 @@ TEST_CASE("a prediction cache is refused by an ensemble of another shape", "[boo
     gbrl::prediction_cache empty;
     CHECK_THROWS_NAMING(model.update(empty), gbrl::shape_error, "not made by this ensemble");
     CHECK_NOTHROW(model.update(cache));
+
+    // Same shape and at least as many trees, but another ensemble: its trees are not the cache's.
+    greedy_l2 other = trained();
+    other.step(numeric_batch(40), string_batch(40), gradient_batch(40));
+    CHECK_THROWS_NAMING(other.update(cache), gbrl::shape_error, "not made by this ensemble");
+    // A copy shares the trees the cache holds, so it may carry the cache on.
+    greedy_l2 copy = model;
+    CHECK_NOTHROW(copy.update(cache));
 }
 
 TEST_CASE("settings without outputs or without features are refused", "[boosting][bad_input]") {

@@ -12,6 +12,7 @@
 #include "gbrl/leaf/mean_gradient.hpp"
 #include "gbrl/learners/tree_learner.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -165,7 +166,19 @@ class ensemble {
     [[nodiscard]] prediction_cache make_cache(const matrix_cref& numeric, const code_cref& codes) const {
         const feature_view features = feature_view::of(numeric, codes);
         row_matrix predictions = predict(features, {0, n_trees()});
-        return {row_matrix(numeric), code_matrix(codes), std::move(predictions), n_trees()};
+        return detail::cache_access::make(row_matrix(numeric), code_matrix(codes), std::move(predictions), n_trees(),
+                                          identity_);
+    }
+    /// A cache from predictions the caller already has: predict(numeric, codes) of this ensemble in its
+    /// current state (a trainer's rollout, say), which saves predicting them again.
+    [[nodiscard]] prediction_cache adopt_cache(const matrix_cref& numeric, const code_cref& codes,
+                                               const matrix_cref& predictions) const {
+        validate_features(feature_view::of(numeric, codes), true, "adopt_cache");
+        detail::require<shape_error>(predictions.rows() == numeric.rows() && predictions.cols() == settings_.n_outputs,
+                                     "adopt_cache: predictions are ", predictions.rows(), " x ", predictions.cols(),
+                                     ", expected ", numeric.rows(), " x ", settings_.n_outputs);
+        return detail::cache_access::make(row_matrix(numeric), code_matrix(codes), row_matrix(predictions), n_trees(),
+                                          identity_);
     }
     /// Strings the dictionary does not know yet are kept, and update() encodes them once a step has
     /// added them, so the cache goes on equalling predict() on these strings.
@@ -180,7 +193,8 @@ class ensemble {
     void update(prediction_cache& cache) const {
         row_matrix& predictions = detail::cache_access::predictions(cache);
         index_t& applied = detail::cache_access::n_trees(cache);
-        detail::require<shape_error>(predictions.cols() == settings_.n_outputs && applied <= n_trees() &&
+        detail::require<shape_error>(detail::cache_access::owner(cache) == identity_ &&
+                                         predictions.cols() == settings_.n_outputs && applied <= n_trees() &&
                                          cache.numeric().cols() == settings_.n_numeric &&
                                          cache.codes().cols() == settings_.n_categorical,
                                      "the prediction cache was not made by this ensemble");
@@ -265,6 +279,14 @@ class ensemble {
     std::vector<lr_slice> slices_;
     std::vector<int> slice_of_output_;
     std::vector<double> feature_weights_;
+    /// Distinguishes ensembles so that a cache is only ever updated by the one that made it (copies
+    /// share it: they share the trees the cache holds).
+    std::uint64_t identity_ = next_identity();
+
+    static std::uint64_t next_identity() {
+        static std::atomic<std::uint64_t> counter{0};
+        return ++counter;
+    }
 };
 
 } // namespace gbrl

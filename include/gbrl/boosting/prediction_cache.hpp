@@ -5,6 +5,7 @@
 #include "gbrl/data/matrix.hpp"
 #include "gbrl/data/string_matrix.hpp"
 
+#include <cstdint>
 #include <utility>
 
 namespace gbrl {
@@ -18,9 +19,6 @@ struct cache_access;
 class prediction_cache {
   public:
     prediction_cache() = default;
-    prediction_cache(row_matrix numeric, code_matrix codes, row_matrix predictions, index_t n_trees)
-        : numeric_(std::move(numeric)), codes_(std::move(codes)), predictions_(std::move(predictions)),
-          n_trees_(n_trees) {}
 
     /// rows x n_outputs: bias plus every tree applied so far.
     [[nodiscard]] const row_matrix& predictions() const { return predictions_; }
@@ -32,10 +30,16 @@ class prediction_cache {
 
   private:
     friend struct detail::cache_access;
+    prediction_cache(row_matrix numeric, code_matrix codes, row_matrix predictions, index_t n_trees,
+                     std::uint64_t owner)
+        : numeric_(std::move(numeric)), codes_(std::move(codes)), predictions_(std::move(predictions)),
+          n_trees_(n_trees), owner_(owner) {}
+
     row_matrix numeric_;
     code_matrix codes_;
     row_matrix predictions_;
     index_t n_trees_ = 0;
+    std::uint64_t owner_ = 0; ///< the identity of the ensemble that made it (0: none)
     /// The strings, where made from strings the dictionary did not all know yet (else empty).
     string_matrix strings_;
 };
@@ -47,6 +51,11 @@ struct cache_access {
     static index_t& n_trees(prediction_cache& cache) { return cache.n_trees_; }
     static code_matrix& codes(prediction_cache& cache) { return cache.codes_; }
     static string_matrix& strings(prediction_cache& cache) { return cache.strings_; }
+    static std::uint64_t owner(const prediction_cache& cache) { return cache.owner_; }
+    static prediction_cache make(row_matrix numeric, code_matrix codes, row_matrix predictions, index_t n_trees,
+                                 std::uint64_t owner) {
+        return {std::move(numeric), std::move(codes), std::move(predictions), n_trees, owner};
+    }
 };
 } // namespace detail
 

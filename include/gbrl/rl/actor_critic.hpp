@@ -82,7 +82,7 @@ template <class Ensemble> class shared_actor_critic {
 
     /// A cache from outputs predicted by this model in its current state (saves a second predict).
     [[nodiscard]] cache_type adopt_cache(const row_matrix& numeric, const row_matrix& raw_outputs) const {
-        return {prediction_cache(numeric, code_matrix(numeric.rows(), 0), raw_outputs, model_.n_trees())};
+        return {model_.adopt_cache(numeric, code_matrix(numeric.rows(), 0), raw_outputs)};
     }
     void update(cache_type& cache) const { model_.update(cache.outputs); }
     [[nodiscard]] actor_critic_outputs gather(const cache_type& cache, std::span<const std::int32_t> rows) const {
@@ -173,8 +173,8 @@ template <class Ensemble> class separate_actor_critic {
     }
     [[nodiscard]] cache_type adopt_cache(const row_matrix& numeric, const row_matrix& raw_outputs) const {
         const code_matrix none(numeric.rows(), 0);
-        return {prediction_cache(numeric, none, raw_outputs.leftCols(settings_.n_policy_outputs), policy_.n_trees()),
-                prediction_cache(numeric, none, raw_outputs.rightCols(1), value_.n_trees())};
+        return {policy_.adopt_cache(numeric, none, raw_outputs.leftCols(settings_.n_policy_outputs)),
+                value_.adopt_cache(numeric, none, raw_outputs.rightCols(1))};
     }
     void update(cache_type& cache) const {
         policy_.update(cache.policy);
