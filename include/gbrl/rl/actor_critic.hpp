@@ -34,6 +34,11 @@ struct actor_critic_settings {
                             std::isfinite(max_value_grad_norm) && max_value_grad_norm >= 0,
                         "gradient-norm bounds must be finite and >= 0 (0: no clipping)");
     }
+    /// These settings, after validate(): for member initialisers.
+    [[nodiscard]] const actor_critic_settings& validated() const {
+        validate();
+        return *this;
+    }
 };
 
 /// Throws unless the gradients of a minibatch agree with its observations.
@@ -65,9 +70,9 @@ template <class Ensemble> class shared_actor_critic {
     };
 
     explicit shared_actor_critic(const actor_critic_settings& settings)
-        : settings_(validated(settings)), model_(ensemble_settings_of(settings)) {}
+        : settings_(settings.validated()), model_(ensemble_settings_of(settings)) {}
     shared_actor_critic(const actor_critic_settings& settings, Ensemble model)
-        : settings_(validated(settings)), model_(std::move(model)) {
+        : settings_(settings.validated()), model_(std::move(model)) {
         detail::require<shape_error>(model_.n_outputs() == settings.n_policy_outputs + 1,
                                      "a shared actor-critic ensemble needs ", settings.n_policy_outputs + 1,
                                      " outputs, this one has ", model_.n_outputs());
@@ -102,10 +107,6 @@ template <class Ensemble> class shared_actor_critic {
     }
 
   private:
-    static const actor_critic_settings& validated(const actor_critic_settings& settings) {
-        settings.validate();
-        return settings;
-    }
     static ensemble_settings ensemble_settings_of(const actor_critic_settings& s) {
         ensemble_settings e;
         e.n_outputs = s.n_policy_outputs + 1;
@@ -146,10 +147,11 @@ template <class Ensemble> class separate_actor_critic {
     };
 
     explicit separate_actor_critic(const actor_critic_settings& settings)
-        : settings_(validated(settings)), policy_(settings_of(settings, settings.n_policy_outputs, settings.policy_lr)),
+        : settings_(settings.validated()),
+          policy_(settings_of(settings, settings.n_policy_outputs, settings.policy_lr)),
           value_(settings_of(settings, 1, settings.value_lr)) {}
     separate_actor_critic(const actor_critic_settings& settings, Ensemble policy, Ensemble value)
-        : settings_(validated(settings)), policy_(std::move(policy)), value_(std::move(value)) {
+        : settings_(settings.validated()), policy_(std::move(policy)), value_(std::move(value)) {
         detail::require<shape_error>(policy_.n_outputs() == settings.n_policy_outputs && value_.n_outputs() == 1,
                                      "separate actor-critic ensembles need ", settings.n_policy_outputs,
                                      " and 1 outputs");
@@ -202,10 +204,6 @@ template <class Ensemble> class separate_actor_critic {
     }
 
   private:
-    static const actor_critic_settings& validated(const actor_critic_settings& settings) {
-        settings.validate();
-        return settings;
-    }
     static ensemble_settings settings_of(const actor_critic_settings& s, int n_outputs, const lr_schedule& lr) {
         ensemble_settings e;
         e.n_outputs = n_outputs;

@@ -2,6 +2,7 @@
 // Every setting of an on-policy run (PPO or A2C), with the paper's CartPole-v1 PPO values as
 // defaults; examples/configs/ holds the per-environment files.
 
+#include "gbrl/core/config.hpp"
 #include "gbrl/core/error.hpp"
 
 #include <cmath>
@@ -79,8 +80,10 @@ struct on_policy_config {
         detail::require(n_threads >= 0, "setting n_threads must be >= 0, got ", n_threads);
         positive("log_interval_seconds", log_interval_seconds);
         non_negative("checkpoint_interval", static_cast<double>(checkpoint_interval));
-        detail::require(max_depth >= 1 && max_depth <= 16, "setting max_depth must be in [1, 16], got ", max_depth);
-        detail::require(n_bins >= 1 && n_bins <= 65535, "setting n_bins must be in [1, 65535], got ", n_bins);
+        detail::require(max_depth >= 1 && max_depth <= k_max_tree_depth, "setting max_depth must be in [1, ",
+                        k_max_tree_depth, "], got ", max_depth);
+        detail::require(n_bins >= 1 && n_bins <= k_max_bins, "setting n_bins must be in [1, ", k_max_bins, "], got ",
+                        n_bins);
     }
 
     NLOHMANN_DEFINE_TYPE_INTRUSIVE_WITH_DEFAULT(on_policy_config, env, algo, actor_critic, learner, criterion,
