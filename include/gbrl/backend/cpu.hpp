@@ -2,6 +2,7 @@
 // The CPU backend.
 
 #include "gbrl/backend/backend.hpp"
+#include "gbrl/backend/detail/vector_predict.hpp"
 #include "gbrl/core/threading.hpp"
 
 #include <algorithm>
@@ -10,9 +11,11 @@
 namespace gbrl {
 
 /// Models backend. Histograms are built one feature per thread. Predictions go block by block of
-/// samples, and within a block tree by tree, so each tree is read once per block while it is in
-/// cache; every sample still adds its trees in tree order, so the sums are bit-identical to a
-/// sample-by-sample walk and to the prediction cache, for any thread count.
+/// 64 samples, and within a block tree by tree, so each tree is read once per block while it is in
+/// cache: vectorised with AVX-512 where the processor has it, one sample at a time otherwise
+/// (backend/detail/vector_predict.hpp). Every sample adds its trees in tree order, so the sums are
+/// bit-identical between the two, to a sample-by-sample walk and to the prediction cache, for any
+/// thread count.
 struct cpu {
     static constexpr std::string_view name = "cpu";
 
@@ -38,23 +41,13 @@ struct cpu {
     template <class Forest>
     static void predict(const Forest& forest, const feature_view& features, index_t first_tree, index_t last_tree,
                         float* predictions, int n_threads) {
-        constexpr index_t k_block = 64;
-        const index_t n_outputs = forest.n_outputs();
-        const index_t rows = features.rows();
-        const index_t n_blocks = (rows + k_block - 1) / k_block;
-        const bool has_codes = features.n_categorical() > 0;
-        const index_t work = rows * (last_tree - first_tree) * 8;
-        parallel_for(0, n_blocks, n_threads, work, [&](index_t block) {
-            const index_t begin = block * k_block;
-            const index_t end = std::min(rows, begin + k_block);
-            for (index_t t = first_tree; t < last_tree; ++t)
-                for (index_t i = begin; i < end; ++i) {
-                    const float* leaf =
-                        forest.leaf(t, features.numeric_row(i), has_codes ? features.code_row(i) : nullptr);
-                    float* out = predictions + i * n_outputs;
-                    for (index_t d = 0; d < n_outputs; ++d) out[d] += leaf[d];
-                }
-        });
+#if GBRL_HAS_AVX512_PREDICT
+        if (detail::avx512_predict_available()) {
+            detail::predict_avx512(forest, features, first_tree, last_tree, predictions, n_threads);
+            return;
+        }
+#endif
+        detail::predict_scalar(forest, features, first_tree, last_tree, predictions, n_threads);
     }
 };
 

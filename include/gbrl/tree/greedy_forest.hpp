@@ -4,6 +4,7 @@
 
 #include "gbrl/core/error.hpp"
 #include "gbrl/tree/detail/forest_checks.hpp"
+#include "gbrl/tree/packed_trees.hpp"
 #include "gbrl/tree/split_condition.hpp"
 
 #include <cstdint>
@@ -40,9 +41,12 @@ class greedy_forest {
     [[nodiscard]] const std::vector<float>& leaf_values() const { return leaf_values_; }
     [[nodiscard]] const std::vector<index_t>& node_begin() const { return node_begin_; }
     [[nodiscard]] const std::vector<index_t>& leaf_begin() const { return leaf_begin_; }
+    /// The same trees in the vectorised predictor's layout.
+    [[nodiscard]] const packed_trees& packed() const { return packed_; }
 
     /// Appends a tree whose leaf values are already the final contributions.
     void append(const greedy_tree& tree) {
+        packed_.append_greedy(std::span(tree.nodes), std::span(tree.leaf_values), n_outputs_);
         nodes_.insert(nodes_.end(), tree.nodes.begin(), tree.nodes.end());
         leaf_values_.insert(leaf_values_.end(), tree.leaf_values.begin(), tree.leaf_values.end());
         node_begin_.push_back(static_cast<index_t>(nodes_.size()));
@@ -74,6 +78,7 @@ class greedy_forest {
     std::vector<float> leaf_values_;
     std::vector<index_t> node_begin_{0};
     std::vector<index_t> leaf_begin_{0};
+    packed_trees packed_;
 };
 
 inline greedy_forest greedy_forest::from_arrays(index_t n_outputs, index_t n_numeric,
@@ -127,6 +132,14 @@ inline greedy_forest greedy_forest::from_arrays(index_t n_outputs, index_t n_num
     forest.leaf_values_ = std::move(leaf_values);
     forest.node_begin_ = std::move(node_begin);
     forest.leaf_begin_ = std::move(leaf_begin);
+    for (std::size_t t = 0; t + 1 < forest.node_begin_.size(); ++t) {
+        const auto nodes_of = [](const auto& all, const std::vector<index_t>& begin, std::size_t tree) {
+            return std::span(all).subspan(static_cast<std::size_t>(begin[tree]),
+                                          static_cast<std::size_t>(begin[tree + 1] - begin[tree]));
+        };
+        forest.packed_.append_greedy(nodes_of(forest.nodes_, forest.node_begin_, t),
+                                     nodes_of(forest.leaf_values_, forest.leaf_begin_, t), n_outputs);
+    }
     return forest;
 }
 

@@ -5,6 +5,7 @@
 
 #include "gbrl/core/error.hpp"
 #include "gbrl/tree/detail/forest_checks.hpp"
+#include "gbrl/tree/packed_trees.hpp"
 #include "gbrl/tree/split_condition.hpp"
 
 #include <cstdint>
@@ -35,8 +36,11 @@ class oblivious_forest {
         return level_begin_[static_cast<std::size_t>(tree + 1)] - level_begin_[static_cast<std::size_t>(tree)];
     }
     [[nodiscard]] const std::vector<index_t>& leaf_begin() const { return leaf_begin_; }
+    /// The same trees in the vectorised predictor's layout.
+    [[nodiscard]] const packed_trees& packed() const { return packed_; }
 
     void append(const oblivious_tree& tree) {
+        packed_.append_oblivious(tree.levels, tree.leaf_values, n_outputs_);
         conditions_.insert(conditions_.end(), tree.levels.begin(), tree.levels.end());
         leaf_values_.insert(leaf_values_.end(), tree.leaf_values.begin(), tree.leaf_values.end());
         level_begin_.push_back(static_cast<index_t>(conditions_.size()));
@@ -82,6 +86,17 @@ class oblivious_forest {
         forest.leaf_values_ = std::move(leaf_values);
         forest.level_begin_ = std::move(level_begin);
         forest.leaf_begin_ = std::move(leaf_begin);
+        for (index_t t = 0; t < forest.n_trees(); ++t) {
+            const auto first = static_cast<std::size_t>(t);
+            forest.packed_.append_oblivious(
+                std::span(forest.conditions_)
+                    .subspan(static_cast<std::size_t>(forest.level_begin_[first]),
+                             static_cast<std::size_t>(forest.depth(t))),
+                std::span(forest.leaf_values_)
+                    .subspan(static_cast<std::size_t>(forest.leaf_begin_[first]),
+                             static_cast<std::size_t>(forest.leaf_begin_[first + 1] - forest.leaf_begin_[first])),
+                n_outputs);
+        }
         return forest;
     }
 
@@ -92,6 +107,7 @@ class oblivious_forest {
     std::vector<float> leaf_values_;
     std::vector<index_t> level_begin_{0};
     std::vector<index_t> leaf_begin_{0};
+    packed_trees packed_;
 };
 
 } // namespace gbrl

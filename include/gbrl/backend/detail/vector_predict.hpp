@@ -1,0 +1,248 @@
+#pragma once
+// The CPU backend's predictors. Both add trees [first, last) to every sample in tree order with one
+// float addition per output and tree, so they agree bit for bit with each other, with a sample-by-
+// sample walk and with the prediction cache.
+//
+// predict_scalar walks each sample through each tree (blocks of 64 samples against one tree at a
+// time, so the tree stays in cache).
+//
+// predict_avx512 evaluates 64 samples at once, 16 per AVX-512 register, against the forest's packed
+// trees (tree/packed_trees.hpp). A block's features are first transposed to feature-major rows, so a
+// condition compares 16 samples with one load and one compare. Oblivious trees build their leaf
+// index from one compare per level. Greedy trees compare every inner node and keep the answers as a
+// bit word per sample, then descend through the word with shifts: no branch depends on the data and
+// no gather reads memory. A leaf value is looked up with a register permute of the output's 16 (or
+// 32) leaves. Trees deeper than the packed layout's limit are walked sample by sample inside the
+// same block, in their place in the tree order.
+//
+// The AVX-512 code is compiled for that instruction set through function attributes and chosen at
+// run time, so the library's interface needs no -march flag and runs on any x86-64.
+
+#include "gbrl/core/threading.hpp"
+#include "gbrl/data/feature_view.hpp"
+#include "gbrl/tree/greedy_forest.hpp"
+#include "gbrl/tree/oblivious_forest.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <type_traits>
+#include <vector>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define GBRL_HAS_AVX512_PREDICT 1
+#include <immintrin.h>
+#define GBRL_TARGET_AVX512 __attribute__((target("avx512f")))
+#else
+#define GBRL_HAS_AVX512_PREDICT 0
+#endif
+
+namespace gbrl::detail {
+
+/// Samples a predictor handles together.
+inline constexpr index_t k_predict_block = 64;
+
+template <class Forest>
+void predict_scalar(const Forest& forest, const feature_view& features, index_t first_tree, index_t last_tree,
+                    float* predictions, int n_threads) {
+    const index_t n_outputs = forest.n_outputs();
+    const index_t rows = features.rows();
+    const index_t n_blocks = (rows + k_predict_block - 1) / k_predict_block;
+    const bool has_codes = features.n_categorical() > 0;
+    const index_t work = rows * (last_tree - first_tree) * 8;
+    parallel_for(0, n_blocks, n_threads, work, [&](index_t block) {
+        const index_t begin = block * k_predict_block;
+        const index_t end = std::min(rows, begin + k_predict_block);
+        for (index_t t = first_tree; t < last_tree; ++t)
+            for (index_t i = begin; i < end; ++i) {
+                const float* leaf = forest.leaf(t, features.numeric_row(i), has_codes ? features.code_row(i) : nullptr);
+                float* out = predictions + i * n_outputs;
+                for (index_t d = 0; d < n_outputs; ++d) out[d] += leaf[d];
+            }
+    });
+}
+
+/// True when this process may run the AVX-512 predictor.
+inline bool avx512_predict_available() {
+#if GBRL_HAS_AVX512_PREDICT
+    static const bool available = __builtin_cpu_supports("avx512f");
+    return available;
+#else
+    return false;
+#endif
+}
+
+/// Which features trees [first, last) test: the only ones a block needs transposed. When the trees
+/// hold more conditions than the batch has values, every feature is marked instead of scanning them.
+template <class Forest>
+std::vector<char> features_tested(const Forest& forest, index_t first_tree, index_t last_tree, index_t rows,
+                                  index_t n_features) {
+    std::vector<char> used(static_cast<std::size_t>(n_features), 0);
+    const auto mark = [&](const split_condition& condition) { used[static_cast<std::size_t>(condition.feature)] = 1; };
+    if constexpr (std::is_same_v<Forest, oblivious_forest>) {
+        const index_t begin = forest.level_begin()[static_cast<std::size_t>(first_tree)];
+        const index_t end = forest.level_begin()[static_cast<std::size_t>(last_tree)];
+        if (end - begin > rows * n_features) return std::vector<char>(used.size(), 1);
+        for (index_t k = begin; k < end; ++k) mark(forest.conditions()[static_cast<std::size_t>(k)]);
+    } else {
+        const index_t begin = forest.node_begin()[static_cast<std::size_t>(first_tree)];
+        const index_t end = forest.node_begin()[static_cast<std::size_t>(last_tree)];
+        if (end - begin > rows * n_features) return std::vector<char>(used.size(), 1);
+        for (index_t k = begin; k < end; ++k)
+            if (const greedy_node& node = forest.nodes()[static_cast<std::size_t>(k)]; !node.is_leaf())
+                mark(node.condition);
+    }
+    return used;
+}
+
+#if GBRL_HAS_AVX512_PREDICT
+
+// GCC 12's _mm512_undefined_* (inside _mm512_srlv_epi32 and _mm512_permutexvar_ps) warns about
+// itself under -Wmaybe-uninitialized (GCC bug 105593); the register it leaves undefined is never read.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+
+/// One block's samples, feature-major: row f holds feature f of the block's 64 samples.
+struct transposed_block {
+    std::vector<float> numeric;     // n_numeric x 64
+    std::vector<std::int32_t> code; // n_categorical x 64
+    std::vector<float> sums;        // n_outputs x 64: the predictions being accumulated
+};
+
+/// 16 lanes of "goes right" for one condition; `lane` is the first of the 16 samples.
+GBRL_TARGET_AVX512 inline __mmask16 goes_right16(const split_condition& condition, const transposed_block& block,
+                                                 index_t n_numeric, index_t lane) {
+    if (condition.feature < n_numeric) {
+        const __m512 x = _mm512_loadu_ps(block.numeric.data() + condition.feature * k_predict_block + lane);
+        return _mm512_cmp_ps_mask(x, _mm512_set1_ps(condition.threshold), _CMP_GT_OQ);
+    }
+    const __m512i code =
+        _mm512_loadu_si512(block.code.data() + (condition.feature - n_numeric) * k_predict_block + lane);
+    return _mm512_cmpeq_epi32_mask(code, _mm512_set1_epi32(condition.category));
+}
+
+/// sums += the leaves of one packed tree for the block's 64 samples.
+template <bool Greedy>
+GBRL_TARGET_AVX512 inline void add_packed_tree(const packed_trees& packed, index_t tree, int depth,
+                                               transposed_block& block, index_t n_numeric, index_t n_outputs) {
+    constexpr int k_groups = static_cast<int>(k_predict_block / 16);
+    const split_condition* conditions = packed.conditions(tree);
+    const __m512i one = _mm512_set1_epi32(1);
+    __m512i leaf[k_groups] = {}; // leaf index per lane
+    if constexpr (!Greedy) {
+        for (int level = 0; level < depth; ++level)
+            for (int g = 0; g < k_groups; ++g) {
+                const __mmask16 right = goes_right16(conditions[level], block, n_numeric, 16 * g);
+                const __m512i twice = _mm512_add_epi32(leaf[g], leaf[g]);
+                leaf[g] = _mm512_mask_add_epi32(twice, right, twice, one);
+            }
+    } else {
+        // Bit n of a lane's word: the sample goes right at heap node n.
+        const int n_inner = (1 << depth) - 1;
+        __m512i word[k_groups] = {};
+        for (int n = 0; n < n_inner; ++n) {
+            if (conditions[n].feature == k_no_condition) continue;
+            const __m512i bit = _mm512_set1_epi32(static_cast<std::int32_t>(1u << n));
+            for (int g = 0; g < k_groups; ++g)
+                word[g] =
+                    _mm512_mask_or_epi32(word[g], goes_right16(conditions[n], block, n_numeric, 16 * g), word[g], bit);
+        }
+        for (int g = 0; g < k_groups; ++g) {
+            __m512i node = _mm512_setzero_si512();
+            for (int level = 0; level < depth; ++level) {
+                const __m512i right = _mm512_and_si512(_mm512_srlv_epi32(word[g], node), one);
+                node = _mm512_add_epi32(_mm512_add_epi32(node, node), _mm512_add_epi32(one, right));
+            }
+            leaf[g] = _mm512_sub_epi32(node, _mm512_set1_epi32(n_inner));
+        }
+    }
+    for (index_t d = 0; d < n_outputs; ++d) {
+        const float* values = packed.leaves(tree, d);
+        float* sums = block.sums.data() + d * k_predict_block;
+        const __m512 low = _mm512_loadu_ps(values);
+        if (depth <= 4) {
+            for (int g = 0; g < k_groups; ++g)
+                _mm512_storeu_ps(sums + 16 * g,
+                                 _mm512_add_ps(_mm512_loadu_ps(sums + 16 * g), _mm512_permutexvar_ps(leaf[g], low)));
+        } else {
+            const __m512 high = _mm512_loadu_ps(values + 16);
+            for (int g = 0; g < k_groups; ++g)
+                _mm512_storeu_ps(sums + 16 * g, _mm512_add_ps(_mm512_loadu_ps(sums + 16 * g),
+                                                              _mm512_permutex2var_ps(low, leaf[g], high)));
+        }
+    }
+}
+
+/// Adds trees [first, last) to the block of samples [begin, end).
+template <class Forest>
+GBRL_TARGET_AVX512 void predict_block_avx512(const Forest& forest, const feature_view& features,
+                                             const std::vector<char>& tested, index_t first_tree, index_t last_tree,
+                                             index_t begin, index_t end, float* predictions, transposed_block& block) {
+    constexpr bool greedy = std::is_same_v<Forest, greedy_forest>;
+    const index_t n_numeric = features.n_numeric();
+    const index_t n_outputs = forest.n_outputs();
+    const index_t count = end - begin;
+    block.numeric.resize(static_cast<std::size_t>(n_numeric * k_predict_block));
+    block.code.resize(static_cast<std::size_t>(features.n_categorical() * k_predict_block));
+    block.sums.resize(static_cast<std::size_t>(n_outputs * k_predict_block));
+    // Lanes past the end of the batch hold 0 and "unseen": finite, never written back.
+    for (index_t f = 0; f < n_numeric; ++f) {
+        if (!tested[static_cast<std::size_t>(f)]) continue;
+        float* row = block.numeric.data() + f * k_predict_block;
+        for (index_t i = 0; i < count; ++i) row[i] = features.numeric(begin + i, f);
+        std::fill(row + count, row + k_predict_block, 0.0f);
+    }
+    for (index_t c = 0; c < features.n_categorical(); ++c) {
+        if (!tested[static_cast<std::size_t>(n_numeric + c)]) continue;
+        std::int32_t* row = block.code.data() + c * k_predict_block;
+        for (index_t i = 0; i < count; ++i) row[i] = features.code(begin + i, c);
+        std::fill(row + count, row + k_predict_block, k_unseen_category);
+    }
+    for (index_t d = 0; d < n_outputs; ++d) {
+        float* row = block.sums.data() + d * k_predict_block;
+        for (index_t i = 0; i < count; ++i) row[i] = predictions[(begin + i) * n_outputs + d];
+        std::fill(row + count, row + k_predict_block, 0.0f);
+    }
+    const packed_trees& packed = forest.packed();
+    const bool has_codes = features.n_categorical() > 0;
+    for (index_t t = first_tree; t < last_tree; ++t) {
+        const int depth = packed.depth(t);
+        if (depth >= 0) {
+            add_packed_tree<greedy>(packed, t, depth, block, n_numeric, n_outputs);
+            continue;
+        }
+        for (index_t i = 0; i < count; ++i) {
+            const float* leaf =
+                forest.leaf(t, features.numeric_row(begin + i), has_codes ? features.code_row(begin + i) : nullptr);
+            for (index_t d = 0; d < n_outputs; ++d)
+                block.sums[static_cast<std::size_t>(d * k_predict_block + i)] += leaf[d];
+        }
+    }
+    for (index_t d = 0; d < n_outputs; ++d)
+        for (index_t i = 0; i < count; ++i)
+            predictions[(begin + i) * n_outputs + d] = block.sums[static_cast<std::size_t>(d * k_predict_block + i)];
+}
+
+template <class Forest>
+void predict_avx512(const Forest& forest, const feature_view& features, index_t first_tree, index_t last_tree,
+                    float* predictions, int n_threads) {
+    const index_t rows = features.rows();
+    const std::vector<char> tested = features_tested(forest, first_tree, last_tree, rows, features.n_features());
+    const index_t n_blocks = (rows + k_predict_block - 1) / k_predict_block;
+    const index_t work = rows * (last_tree - first_tree) * 4;
+    parallel_for(0, n_blocks, n_threads, work, [&](index_t block) {
+        thread_local transposed_block scratch;
+        const index_t begin = block * k_predict_block;
+        predict_block_avx512(forest, features, tested, first_tree, last_tree, begin,
+                             std::min(rows, begin + k_predict_block), predictions, scratch);
+    });
+}
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+
+#endif // GBRL_HAS_AVX512_PREDICT
+
+} // namespace gbrl::detail
