@@ -81,6 +81,7 @@ TEMPLATE_LIST_TEST_CASE("every candidate's histogram score equals the brute-forc
     gbrl::rng random(101);
     int n_candidates_checked = 0;
     int n_categorical_checked = 0;
+    int n_repeats_checked = 0;
     for (int trial = 0; trial < 30; ++trial) {
         const index_t n_outputs = trial % 2 == 0 ? 1 : 3;
         const index_t rows = 40 + static_cast<index_t>(random.below(160));
@@ -105,8 +106,7 @@ TEMPLATE_LIST_TEST_CASE("every candidate's histogram score equals the brute-forc
             gbrl::cpu::build_histogram(binned, g, node, hist, 1);
 
             // The parent's term from the node's totals.
-            std::vector<double> total(static_cast<std::size_t>(n_outputs + 1));
-            gbrl::feature_total(hist, binned, 0, total.data());
+            const std::vector<double> total = gbrl::node_total(hist, binned);
             CHECK(total[0] == static_cast<double>(node.size()));
             const double parent = Criterion::parent_term(total.data(), n_outputs);
             CHECK(close(parent, reference_parent<Criterion>(g, node)));
@@ -115,24 +115,30 @@ TEMPLATE_LIST_TEST_CASE("every candidate's histogram score equals the brute-forc
                 const bool categorical = binned.is_categorical(f);
                 std::vector<double> scratch(static_cast<std::size_t>(3 * (n_outputs + 1)));
                 std::vector<index_t> visited;
+                // The two sides of a candidate straight from the samples and the raw values.
+                const auto sides = [&](index_t candidate, std::vector<std::int32_t>& l, std::vector<std::int32_t>& r) {
+                    for (const auto i : node) {
+                        bool goes_right = false;
+                        if (categorical)
+                            goes_right =
+                                b.codes(i, f - n_numeric) == binned.categories[static_cast<std::size_t>(f - n_numeric)]
+                                                                              [static_cast<std::size_t>(candidate - 1)];
+                        else
+                            goes_right =
+                                b.numeric(i, f) >
+                                binned.thresholds[static_cast<std::size_t>(f)][static_cast<std::size_t>(candidate)];
+                        (goes_right ? r : l).push_back(i);
+                    }
+                };
+                std::size_t previous_left = 0;
                 gbrl::scan_feature(
-                    hist, binned, f, scratch.data(), [&](index_t candidate, const double* left, const double* right) {
+                    hist, binned, f, total.data(), scratch.data(),
+                    [&](index_t candidate, const double* left, const double* right) {
                         visited.push_back(candidate);
-                        // The two sides straight from the samples and the raw values.
                         std::vector<std::int32_t> l;
                         std::vector<std::int32_t> r;
-                        for (const auto i : node) {
-                            bool goes_right = false;
-                            if (categorical)
-                                goes_right = b.codes(i, f - n_numeric) ==
-                                             binned.categories[static_cast<std::size_t>(f - n_numeric)]
-                                                              [static_cast<std::size_t>(candidate - 1)];
-                            else
-                                goes_right =
-                                    b.numeric(i, f) >
-                                    binned.thresholds[static_cast<std::size_t>(f)][static_cast<std::size_t>(candidate)];
-                            (goes_right ? r : l).push_back(i);
-                        }
+                        sides(candidate, l, r);
+                        previous_left = l.size();
                         REQUIRE(left[0] == static_cast<double>(l.size()));
                         REQUIRE(right[0] == static_cast<double>(r.size()));
                         const double score = Criterion::score(left, right, n_outputs);
@@ -144,6 +150,16 @@ TEMPLATE_LIST_TEST_CASE("every candidate's histogram score equals the brute-forc
                         CHECK(score >= parent - 1e-9 * std::max(1.0, parent));
                         ++n_candidates_checked;
                         n_categorical_checked += categorical ? 1 : 0;
+                    },
+                    [&](index_t candidate) {
+                        // Skipped as a repeat: numeric, and its sides are those of the candidate before.
+                        visited.push_back(candidate);
+                        REQUIRE(!categorical);
+                        std::vector<std::int32_t> l;
+                        std::vector<std::int32_t> r;
+                        sides(candidate, l, r);
+                        REQUIRE(l.size() == previous_left);
+                        ++n_repeats_checked;
                     });
                 // Every candidate, in order: thresholds 0 .. k-1, categories 1 .. m.
                 const index_t n_candidates =
@@ -156,7 +172,8 @@ TEMPLATE_LIST_TEST_CASE("every candidate's histogram score equals the brute-forc
             }
         }
     }
-    CHECK(n_candidates_checked > 5000);
+    CHECK(n_candidates_checked > 3000);
+    CHECK(n_repeats_checked > 1000);
     CHECK(n_categorical_checked > 200);
 }
 

@@ -55,14 +55,10 @@ template <split_criterion Criterion> struct greedy {
                     close_as_leaf(node);
                     continue;
                 }
-                const double parent_term =
-                    depth == 0
-                        ? 0.0
-                        : Criterion::parent_term(
-                              detail::node_statistics(input.split_gradients, partition.samples(node.range)).data(),
-                              n_outputs);
-                const split_choice choice =
-                    best_node_split<Criterion>(node.hist, binned, parent_term, input.constraints, input.n_threads);
+                const std::vector<double> total = node_total(node.hist, binned);
+                const double parent_term = depth == 0 ? 0.0 : Criterion::parent_term(total.data(), n_outputs);
+                const split_choice choice = best_node_split<Criterion>(node.hist, binned, total, parent_term,
+                                                                       input.constraints, input.n_threads);
                 if (!choice.found() || choice.gain < 0) {
                     close_as_leaf(node);
                     continue;

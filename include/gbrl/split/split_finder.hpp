@@ -22,20 +22,28 @@ struct split_choice {
 };
 
 /// Calls visit(candidate, left, right) for every candidate of one feature, with left and right the
-/// [count, sums...] statistics of the two sides. scratch must hold 3 (D + 1) doubles.
-template <class Visit>
-void scan_feature(const histogram& hist, const binned_matrix& binned, index_t feature, double* scratch, Visit&& visit) {
+/// [count, sums...] statistics of the two sides, except that a numeric candidate after an empty bin
+/// has the sides of the candidate before it, and gets repeat(candidate) instead: with many bins and
+/// few samples in a node most bins are empty, and scoring them again is most of the scan. An empty
+/// bin adds nothing to the prefix sums, not even the rounding residue a histogram made by
+/// subtraction can leave in it. total is the node's [count, sums...] (node_total); scratch must hold
+/// 2 (D + 1) doubles.
+template <class Visit, class Repeat>
+void scan_feature(const histogram& hist, const binned_matrix& binned, index_t feature, const double* total,
+                  double* scratch, Visit&& visit, Repeat&& repeat) {
     const index_t stride = hist.stride();
-    double* total = scratch;
-    double* left = scratch + stride;
-    double* right = scratch + 2 * stride;
-    feature_total(hist, binned, feature, total);
+    double* left = scratch;
+    double* right = scratch + stride;
     const index_t first = binned.bin_offset[feature];
     const index_t n_bins = binned.n_bins(feature);
     if (!binned.is_categorical(feature)) {
         std::fill(left, left + stride, 0.0);
         for (index_t j = 0; j + 1 < n_bins; ++j) {
             const double* row = hist.row(first + j);
+            if (row[0] == 0 && j > 0) {
+                repeat(j);
+                continue;
+            }
             for (index_t k = 0; k < stride; ++k) {
                 left[k] += row[k];
                 right[k] = total[k] - left[k];
@@ -59,24 +67,37 @@ struct split_constraints {
     std::span<const double> feature_weights;
 };
 
+/// A node's [count, sums...]: the sum of its histogram's rows of feature 0 (every feature's rows sum
+/// to the node's statistics, up to rounding).
+inline std::vector<double> node_total(const histogram& hist, const binned_matrix& binned) {
+    std::vector<double> total(static_cast<std::size_t>(hist.stride()));
+    feature_total(hist, binned, 0, total.data());
+    return total;
+}
+
 /// The best split of one node for a greedy learner: maximises w_f * score - parent_term, ties to the
-/// lower feature and then the lower candidate.
+/// lower feature and then the lower candidate. total is node_total(hist, binned).
 template <split_criterion Criterion>
-split_choice best_node_split(const histogram& hist, const binned_matrix& binned, double parent_term,
-                             const split_constraints& constraints, int n_threads) {
+split_choice best_node_split(const histogram& hist, const binned_matrix& binned, std::span<const double> total,
+                             double parent_term, const split_constraints& constraints, int n_threads) {
     const index_t n_features = binned.n_features();
     const index_t n_outputs = hist.n_outputs();
     const double min_side = static_cast<double>(std::max<index_t>(1, constraints.min_data_in_leaf));
     std::vector<split_choice> per_feature(static_cast<std::size_t>(n_features));
+    std::vector<double> scratch_of_features(static_cast<std::size_t>(2 * hist.stride() * n_features));
     parallel_for(0, n_features, n_threads, binned.total_bins() * hist.stride(), [&](index_t f) {
-        std::vector<double> scratch(static_cast<std::size_t>(3 * hist.stride()));
+        double* scratch = scratch_of_features.data() + 2 * hist.stride() * f;
         const double weight = constraints.feature_weights[static_cast<std::size_t>(f)];
         split_choice& best = per_feature[static_cast<std::size_t>(f)];
-        scan_feature(hist, binned, f, scratch.data(), [&](index_t candidate, const double* left, const double* right) {
-            if (left[0] < min_side || right[0] < min_side) return;
-            const double gain = weight * Criterion::score(left, right, n_outputs) - parent_term;
-            if (gain > best.gain) best = {f, candidate, gain};
-        });
+        // A repeated candidate ties with the one before it, and ties go to the lower candidate.
+        scan_feature(
+            hist, binned, f, total.data(), scratch,
+            [&](index_t candidate, const double* left, const double* right) {
+                if (left[0] < min_side || right[0] < min_side) return;
+                const double gain = weight * Criterion::score(left, right, n_outputs) - parent_term;
+                if (gain > best.gain) best = {f, candidate, gain};
+            },
+            [](index_t) {});
     });
     split_choice best;
     for (const auto& choice : per_feature)
@@ -94,16 +115,30 @@ void add_node_to_level(const histogram& hist, const binned_matrix& binned, const
                        int n_threads) {
     const index_t n_outputs = hist.n_outputs();
     const auto min_side = static_cast<double>(constraints.min_data_in_leaf);
+    const std::vector<double> total = node_total(hist, binned);
+    std::vector<double> scratch_of_features(static_cast<std::size_t>(2 * hist.stride() * binned.n_features()));
     parallel_for(0, binned.n_features(), n_threads, binned.total_bins() * hist.stride(), [&](index_t f) {
-        std::vector<double> scratch(static_cast<std::size_t>(3 * hist.stride()));
+        double* scratch = scratch_of_features.data() + 2 * hist.stride() * f;
         const double weight = constraints.feature_weights[static_cast<std::size_t>(f)];
         const index_t first = binned.bin_offset[f];
-        scan_feature(hist, binned, f, scratch.data(), [&](index_t candidate, const double* left, const double* right) {
-            const auto c = static_cast<std::size_t>(first + candidate);
-            level_score[c] += weight * Criterion::score(left, right, n_outputs);
-            if (left[0] < min_side || right[0] < min_side) invalid[c] = 1;
-            if (left[0] > 0 && right[0] > 0) useful[c] = 1;
-        });
+        // What the last scored candidate added, for the candidates that repeat it.
+        double score = 0;
+        bool breaks_min = false;
+        bool separates = false;
+        const auto add = [&](std::size_t c) {
+            level_score[c] += score;
+            if (breaks_min) invalid[c] = 1;
+            if (separates) useful[c] = 1;
+        };
+        scan_feature(
+            hist, binned, f, total.data(), scratch,
+            [&](index_t candidate, const double* left, const double* right) {
+                score = weight * Criterion::score(left, right, n_outputs);
+                breaks_min = left[0] < min_side || right[0] < min_side;
+                separates = left[0] > 0 && right[0] > 0;
+                add(static_cast<std::size_t>(first + candidate));
+            },
+            [&](index_t candidate) { add(static_cast<std::size_t>(first + candidate)); });
     });
 }
 

@@ -54,14 +54,4 @@ class node_partition {
     std::vector<std::int32_t> scratch_;
 };
 
-/// [count, sums of G'] of a set of samples, summed straight from the gradients.
-inline std::vector<double> node_statistics(const row_matrix& split_gradients, std::span<const std::int32_t> samples) {
-    const index_t n_outputs = split_gradients.cols();
-    std::vector<double> stats(static_cast<std::size_t>(n_outputs + 1), 0.0);
-    stats[0] = static_cast<double>(samples.size());
-    for (const std::int32_t i : samples)
-        for (index_t d = 0; d < n_outputs; ++d) stats[static_cast<std::size_t>(1 + d)] += split_gradients(i, d);
-    return stats;
-}
-
 } // namespace gbrl::detail
