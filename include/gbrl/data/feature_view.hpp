@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 namespace gbrl {
 
@@ -57,8 +58,9 @@ class feature_view {
         detail::require<shape_error>(n_categorical_ == n_categorical, what, ": expected ", n_categorical,
                                      " categorical columns, got ", n_categorical_);
         detail::require<shape_error>(rows_ > 0, what, ": the batch is empty");
+        const bool numbers_finite = all_numeric_finite();
         for (index_t i = 0; i < rows_; ++i) {
-            for (index_t f = 0; f < n_numeric_; ++f)
+            for (index_t f = 0; f < n_numeric_ && !numbers_finite; ++f)
                 detail::require(std::isfinite(numeric(i, f)), what, ": observation at row ", i, ", column ", f, " is ",
                                 numeric(i, f));
             for (index_t c = 0; c < n_categorical_; ++c) {
@@ -71,6 +73,22 @@ class feature_view {
     }
 
   private:
+    /// A float is NaN or infinite exactly when its exponent bits are all ones. Or-ing that test over
+    /// the batch is a loop the compiler vectorises; only a batch that fails is searched value by value
+    /// for the message.
+    [[nodiscard]] bool all_numeric_finite() const {
+        std::uint32_t non_finite = 0;
+        for (index_t i = 0; i < rows_; ++i) {
+            const float* row = numeric_row(i);
+            for (index_t f = 0; f < n_numeric_; ++f) {
+                std::uint32_t bits = 0;
+                std::memcpy(&bits, row + f, sizeof bits);
+                non_finite |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+            }
+        }
+        return non_finite == 0;
+    }
+
     const float* numeric_;
     const std::int32_t* codes_;
     index_t numeric_stride_;
