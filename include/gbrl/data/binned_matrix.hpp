@@ -9,9 +9,13 @@
 #include "gbrl/core/error.hpp"
 #include "gbrl/core/threading.hpp"
 #include "gbrl/data/candidate_generator.hpp"
+#include "gbrl/data/detail/numeric_binning.hpp"
 #include "gbrl/data/feature_view.hpp"
 
 #include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <span>
@@ -93,9 +97,92 @@ inline std::vector<std::vector<std::int32_t>> categorical_candidates(const featu
 
 } // namespace detail
 
+namespace detail {
+
+/// A generator that can take a column as float_key keys (quantile, uniform); others get the floats.
+template <class G>
+concept key_threshold_generator = requires(std::span<const std::uint32_t> keys, const key_range& range, int n_bins,
+                                           binning_scratch& scratch) {
+    {
+        G::thresholds_of_keys(keys, range, n_bins, scratch, [] { return std::span<const float>(); })
+        } -> std::same_as<std::vector<float>>;
+};
+
+/// Keys of the numeric columns [first, last) of features, column after column (rows apart), and
+/// their ranges. Rows are read once for the whole group: a row's columns share a cache line.
+inline void gather_keys(const feature_view& features, index_t first, index_t last, std::uint32_t* keys,
+                        key_range* ranges) {
+    const index_t rows = features.rows();
+    const index_t width = last - first;
+    for (index_t g = 0; g < width; ++g) ranges[g] = key_range{};
+    constexpr index_t k_tile = 16;
+    for (index_t i0 = 0; i0 < rows; i0 += k_tile) {
+        const index_t i1 = std::min(rows, i0 + k_tile);
+        for (index_t g = 0; g < width; ++g) {
+            std::uint32_t* out = keys + g * rows;
+            std::uint32_t low = ranges[g].low;
+            std::uint32_t high = ranges[g].high;
+            bool negative_zero = false;
+            for (index_t i = i0; i < i1; ++i) {
+                const float x = features.numeric_row(i)[first + g];
+                const std::uint32_t k = float_key(x);
+                out[i] = k;
+                low = std::min(low, k);
+                high = std::max(high, k);
+                negative_zero |= std::bit_cast<std::uint32_t>(x) == 0x80000000u;
+            }
+            ranges[g].low = low;
+            ranges[g].high = high;
+            ranges[g].negative_zero = ranges[g].negative_zero || negative_zero;
+        }
+    }
+}
+
+/// Thresholds and bins of numeric column f, whose keys and range gather_keys made.
+template <candidate_generator Generator>
+void bin_numeric_column(const feature_view& features, index_t f, std::span<const std::uint32_t> keys,
+                        const key_range& range, int n_bins, binning_scratch& scratch, std::vector<float>& thresholds,
+                        std::uint16_t* out) {
+    const index_t rows = features.rows();
+    auto column = [&] {
+        float* values = sized(scratch.column, static_cast<std::size_t>(rows));
+        for (index_t i = 0; i < rows; ++i) values[i] = features.numeric(i, f);
+        return std::span<const float>(values, static_cast<std::size_t>(rows));
+    };
+    if constexpr (key_threshold_generator<Generator>) {
+        thresholds = Generator::thresholds_of_keys(keys, range, n_bins, scratch, column);
+    } else {
+        thresholds = Generator::thresholds(column(), n_bins);
+    }
+    // Keys compare as the floats do unless a NaN is involved; thresholds must strictly increase.
+    bool by_keys = rows == 0 || !range.has_nan();
+    std::uint32_t* threshold_keys = sized(scratch.threshold_keys, thresholds.size() + 1);
+    for (std::size_t j = 0; j < thresholds.size(); ++j) {
+        threshold_keys[j] = float_key(thresholds[j]);
+        by_keys = by_keys && !std::isnan(thresholds[j]) && (j == 0 || threshold_keys[j - 1] < threshold_keys[j]);
+    }
+    threshold_keys[thresholds.size()] = k_key_sentinel;
+    if (by_keys) {
+        bin_keys(keys, range, std::span<const std::uint32_t>(threshold_keys, thresholds.size() + 1), out, scratch);
+        return;
+    }
+    const std::span<const float> values = column();
+    for (index_t i = 0; i < rows; ++i)
+        out[i] = static_cast<std::uint16_t>(
+            std::lower_bound(thresholds.begin(), thresholds.end(), values[static_cast<std::size_t>(i)]) -
+            thresholds.begin());
+}
+
+} // namespace detail
+
 /// The numeric half of binning: thresholds from Generator over each numeric column of this batch
 /// (at most n_bins) and the numeric bins. It depends on the observations only, so steps on the same
 /// batch may share it (see bin_categorical). The categorical columns are left for bin_categorical.
+///
+/// Columns go in groups (one pass over the rows turns a group into integer keys), the groups spread
+/// over threads; each column's result depends on that column only, so it is the same for any thread
+/// count. docs/binning.md describes the algorithm; the result equals sorting each column and
+/// binary-searching each value.
 template <candidate_generator Generator>
 binned_matrix bin_numeric(const feature_view& features, int n_bins, int n_threads) {
     binned_matrix binned;
@@ -103,18 +190,27 @@ binned_matrix bin_numeric(const feature_view& features, int n_bins, int n_thread
     binned.n_numeric = features.n_numeric();
     binned.n_categorical = features.n_categorical();
     const index_t rows = binned.rows;
+    const index_t n_numeric = binned.n_numeric;
     binned.bins.resize(static_cast<std::size_t>(rows * binned.n_features()));
-    binned.thresholds.resize(static_cast<std::size_t>(binned.n_numeric));
-    parallel_for(0, binned.n_numeric, n_threads, rows * binned.n_numeric * 16, [&](index_t f) {
-        std::vector<float> column(static_cast<std::size_t>(rows));
-        for (index_t i = 0; i < rows; ++i) column[static_cast<std::size_t>(i)] = features.numeric(i, f);
-        auto& thresholds = binned.thresholds[static_cast<std::size_t>(f)];
-        thresholds = Generator::thresholds(std::span<const float>(column), n_bins);
-        std::uint16_t* out = binned.bins.data() + f * rows;
-        for (index_t i = 0; i < rows; ++i) {
-            const float x = column[static_cast<std::size_t>(i)];
-            out[i] = static_cast<std::uint16_t>(std::lower_bound(thresholds.begin(), thresholds.end(), x) -
-                                                thresholds.begin());
+    binned.thresholds.resize(static_cast<std::size_t>(n_numeric));
+    if (n_numeric == 0) return binned;
+    constexpr index_t k_max_group = 16;
+    const index_t threads = std::max(1, resolve_threads(n_threads));
+    // At most 16 columns: a cache line of a row, read once for the group.
+    const index_t group = std::clamp<index_t>((n_numeric + threads - 1) / threads, 1, k_max_group);
+    const index_t n_groups = (n_numeric + group - 1) / group;
+    parallel_for(0, n_groups, n_threads, rows * n_numeric * 16, [&](index_t g) {
+        detail::binning_scratch& scratch = detail::thread_binning_scratch();
+        const index_t first = g * group;
+        const index_t last = std::min(n_numeric, first + group);
+        std::uint32_t* keys = detail::sized(scratch.keys, static_cast<std::size_t>((last - first) * rows));
+        std::array<detail::key_range, k_max_group> ranges;
+        detail::gather_keys(features, first, last, keys, ranges.data());
+        for (index_t f = first; f < last; ++f) {
+            const std::span<const std::uint32_t> column(keys + (f - first) * rows, static_cast<std::size_t>(rows));
+            detail::bin_numeric_column<Generator>(features, f, column, ranges[static_cast<std::size_t>(f - first)],
+                                                  n_bins, scratch, binned.thresholds[static_cast<std::size_t>(f)],
+                                                  binned.bins.data() + f * rows);
         }
     });
     return binned;
