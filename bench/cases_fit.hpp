@@ -87,11 +87,14 @@ struct fit_variant {
     std::string learner;
     std::string criterion;
     int outputs = 1;
+    /// The batch's numeric bins made once, before timing: the tree's growth alone, what XGBoost's
+    /// later round does (a step on a fresh batch bins it first).
+    bool prebinned = false;
     std::function<timed_case(const fit_data&, const fit_point&)> make;
 
     [[nodiscard]] std::string name(const fit_point& point) const {
-        return "fit/" + learner + "/" + criterion + "/" + point.suffix() + "/D" + std::to_string(outputs) +
-               point.tail();
+        return std::string(prebinned ? "fit_prebinned/" : "fit/") + learner + "/" + criterion + "/" + point.suffix() +
+               "/D" + std::to_string(outputs) + point.tail();
     }
     /// The task XGBoost also does (see xgboost_runner.hpp): depth-wise growth, squared error, one output.
     [[nodiscard]] bool same_task_as_xgboost() const { return learner == "greedy" && criterion == "l2" && outputs == 1; }
@@ -100,7 +103,8 @@ struct fit_variant {
 /// A fresh ensemble whose timed call is one step on the whole batch. Every call adds a tree, so the
 /// repetitions time consecutive steps of one ensemble, as training does.
 /// \tparam Learner models tree_learner.
-template <class Learner> timed_case gbrl_step_case(const fit_data& data, const fit_point& point, int outputs) {
+template <class Learner>
+timed_case gbrl_step_case(const fit_data& data, const fit_point& point, int outputs, bool prebinned) {
     ensemble_settings settings;
     settings.n_outputs = outputs;
     settings.n_numeric = static_cast<int>(data.numeric.cols());
@@ -114,14 +118,19 @@ template <class Learner> timed_case gbrl_step_case(const fit_data& data, const f
         for (std::int32_t k = 0; k < k_categories_per_feature; ++k)
             (void)model->categories().encode(c, "category " + std::to_string(k), unseen_category::add);
     const row_matrix& gradients = data.gradients.at(outputs);
+    if (prebinned) {
+        const feature_view view = feature_view::of(data.numeric, data.codes);
+        auto bins = std::make_shared<binned_matrix>(model->bin_numeric_features(view));
+        return {[model, view, bins, &gradients] { model->step(view, *bins, gradients); }, {}};
+    }
     if (data.categorical) return {[model, &data, &gradients] { model->step(data.numeric, data.codes, gradients); }, {}};
     return {[model, &data, &gradients] { model->step(data.numeric, gradients); }, {}};
 }
 
-template <class Learner> fit_variant fit_variant_of(int outputs) {
-    return {std::string(Learner::name), std::string(Learner::criterion::name), outputs,
-            [outputs](const fit_data& data, const fit_point& point) {
-                return gbrl_step_case<Learner>(data, point, outputs);
+template <class Learner> fit_variant fit_variant_of(int outputs, bool prebinned = false) {
+    return {std::string(Learner::name), std::string(Learner::criterion::name), outputs, prebinned,
+            [outputs, prebinned](const fit_data& data, const fit_point& point) {
+                return gbrl_step_case<Learner>(data, point, outputs, prebinned);
             }};
 }
 
@@ -133,6 +142,11 @@ inline std::vector<fit_variant> fit_variants() {
         variants.push_back(fit_variant_of<greedy<cosine>>(outputs));
         variants.push_back(fit_variant_of<oblivious<l2>>(outputs));
         variants.push_back(fit_variant_of<oblivious<cosine>>(outputs));
+    }
+    variants.push_back(fit_variant_of<greedy<l2>>(1, true));
+    for (const int outputs : {3, 20}) {
+        variants.push_back(fit_variant_of<greedy<l2>>(outputs, true));
+        variants.push_back(fit_variant_of<oblivious<cosine>>(outputs, true));
     }
     return variants;
 }
@@ -232,6 +246,7 @@ inline void run_fit_point(session& s, const fit_data& data, const fit_point& poi
                       {"learner", variant.learner},
                       {"criterion", variant.criterion},
                       {"outputs", variant.outputs},
+                      {"prebinned", variant.prebinned},
                       {"timing", t}});
         std::string line = timing_line(variant.name(point), t);
         if (with_xgboost) {
