@@ -2,6 +2,7 @@
 // The CPU backend.
 
 #include "gbrl/backend/backend.hpp"
+#include "gbrl/backend/detail/histogram_build.hpp"
 #include "gbrl/backend/detail/vector_predict.hpp"
 #include "gbrl/core/threading.hpp"
 
@@ -21,21 +22,7 @@ struct cpu {
 
     static void build_histogram(const binned_matrix& binned, const row_matrix& split_gradients,
                                 std::span<const std::int32_t> samples, histogram& out, int n_threads) {
-        const index_t n_outputs = split_gradients.cols();
-        const index_t stride = out.stride();
-        const float* gradients = split_gradients.data();
-        std::fill(out.values().begin(), out.values().end(), 0.0);
-        const auto work = static_cast<index_t>(samples.size()) * binned.n_features() * stride;
-        parallel_for(0, binned.n_features(), n_threads, work, [&](index_t f) {
-            const std::uint16_t* bins = binned.column(f);
-            double* rows = out.row(binned.bin_offset[f]);
-            for (const std::int32_t i : samples) {
-                double* row = rows + bins[i] * stride;
-                const float* g = gradients + i * n_outputs;
-                row[0] += 1.0;
-                for (index_t d = 0; d < n_outputs; ++d) row[1 + d] += g[d];
-            }
-        });
+        detail::build_histogram_rows(binned, split_gradients, samples, out, n_threads);
     }
 
     template <class Forest>
