@@ -3,6 +3,7 @@
 
 #include "gbrl/learners/detail/node_partition.hpp"
 #include "gbrl/learners/tree_learner.hpp"
+#include "gbrl/split/histogram_pool.hpp"
 #include "gbrl/tree/greedy_forest.hpp"
 
 #include <string_view>
@@ -31,13 +32,13 @@ template <split_criterion Criterion> struct greedy {
         struct open_node {
             std::int32_t id;
             detail::sample_range range;
-            histogram hist;
+            pooled_histogram hist;
         };
         greedy_tree tree;
         tree.nodes.emplace_back();
         std::vector<open_node> level;
-        level.push_back({0, {0, binned.rows}, histogram(binned.total_bins(), n_outputs)});
-        Backend::build_histogram(binned, input.split_gradients, partition.samples(level[0].range), level[0].hist,
+        level.push_back({0, {0, binned.rows}, pooled_histogram(binned.total_bins(), n_outputs)});
+        Backend::build_histogram(binned, input.split_gradients, partition.samples(level[0].range), *level[0].hist,
                                  input.n_threads);
 
         auto close_as_leaf = [&](const open_node& node) {
@@ -55,9 +56,9 @@ template <split_criterion Criterion> struct greedy {
                     close_as_leaf(node);
                     continue;
                 }
-                const std::vector<double> total = node_total(node.hist, binned);
+                const std::vector<double> total = node_total(*node.hist, binned);
                 const double parent_term = depth == 0 ? 0.0 : Criterion::parent_term(total.data(), n_outputs);
-                const split_choice choice = best_node_split<Criterion>(node.hist, binned, total, parent_term,
+                const split_choice choice = best_node_split<Criterion>(*node.hist, binned, total, parent_term,
                                                                        input.constraints, input.n_threads);
                 if (!choice.found() || choice.gain < 0) {
                     close_as_leaf(node);
@@ -79,11 +80,11 @@ template <split_criterion Criterion> struct greedy {
                 }
                 open_node& smaller = left.range.size() <= right.range.size() ? left : right;
                 open_node& larger = &smaller == &left ? right : left;
-                smaller.hist.reset(binned.total_bins(), n_outputs);
-                Backend::build_histogram(binned, input.split_gradients, partition.samples(smaller.range), smaller.hist,
+                smaller.hist = pooled_histogram(binned.total_bins(), n_outputs);
+                Backend::build_histogram(binned, input.split_gradients, partition.samples(smaller.range), *smaller.hist,
                                          input.n_threads);
                 larger.hist = std::move(node.hist);
-                larger.hist.assign_difference(larger.hist, smaller.hist);
+                larger.hist->assign_difference(*larger.hist, *smaller.hist);
                 next.push_back(std::move(left));
                 next.push_back(std::move(right));
             }

@@ -3,9 +3,9 @@
 
 #include "gbrl/learners/detail/node_partition.hpp"
 #include "gbrl/learners/tree_learner.hpp"
+#include "gbrl/split/histogram_pool.hpp"
 #include "gbrl/tree/oblivious_forest.hpp"
 
-#include <optional>
 #include <string_view>
 #include <utility>
 #include <vector>
@@ -33,11 +33,11 @@ template <split_criterion Criterion> struct oblivious {
 
         struct level_node {
             detail::sample_range range;
-            std::optional<histogram> hist; // absent for nodes without samples
+            pooled_histogram hist; // none for nodes without samples
         };
         std::vector<level_node> level(1);
         level[0].range = {0, binned.rows};
-        level[0].hist.emplace(binned.total_bins(), n_outputs);
+        level[0].hist = pooled_histogram(binned.total_bins(), n_outputs);
         Backend::build_histogram(binned, input.split_gradients, partition.samples(level[0].range), *level[0].hist,
                                  input.n_threads);
 
@@ -70,7 +70,7 @@ template <split_criterion Criterion> struct oblivious {
                 level_node& smaller = left.range.size() <= right.range.size() ? left : right;
                 level_node& larger = &smaller == &left ? right : left;
                 if (smaller.range.size() > 0) {
-                    smaller.hist.emplace(binned.total_bins(), n_outputs);
+                    smaller.hist = pooled_histogram(binned.total_bins(), n_outputs);
                     Backend::build_histogram(binned, input.split_gradients, partition.samples(smaller.range),
                                              *smaller.hist, input.n_threads);
                     larger.hist = std::move(node.hist);
