@@ -122,20 +122,22 @@ GBRL_TARGET_AVX512 inline __mmask16 goes_right16(const split_condition& conditio
     return _mm512_cmpeq_epi32_mask(code, _mm512_set1_epi32(condition.category));
 }
 
+/// Registers of 16 samples a block fills: 4, or 1 for a batch of at most 16 rows (the observations
+/// of one environment step), which then costs a quarter as much per tree.
 inline constexpr int k_vector_groups = static_cast<int>(k_predict_block / 16);
 
 /// The leaf of one packed tree for each of the block's 64 samples, 16 per register.
-template <bool Greedy>
+template <bool Greedy, int Groups>
 GBRL_TARGET_AVX512 inline void packed_leaf_indices(const packed_trees& packed, index_t tree, int depth,
                                                    const transposed_block& block, index_t n_numeric,
-                                                   __m512i (&leaf)[k_vector_groups]) {
+                                                   __m512i (&leaf)[Groups]) {
     const split_condition* conditions = packed.conditions(tree);
     for (__m512i& index : leaf) index = _mm512_setzero_si512();
     if constexpr (!Greedy) {
         // Level l decides bit depth - 1 - l of the index.
         for (int level = 0; level < depth; ++level) {
             const __m512i bit = _mm512_set1_epi32(1 << (depth - 1 - level));
-            for (int g = 0; g < k_vector_groups; ++g)
+            for (int g = 0; g < Groups; ++g)
                 leaf[g] = _mm512_mask_add_epi32(leaf[g], goes_right16(conditions[level], block, n_numeric, 16 * g),
                                                 leaf[g], bit);
         }
@@ -143,15 +145,15 @@ GBRL_TARGET_AVX512 inline void packed_leaf_indices(const packed_trees& packed, i
         // Bit n of a lane's word: the sample goes right at heap node n.
         const __m512i one = _mm512_set1_epi32(1);
         const int n_inner = (1 << depth) - 1;
-        __m512i word[k_vector_groups] = {};
+        __m512i word[Groups] = {};
         for (int n = 0; n < n_inner; ++n) {
             if (conditions[n].feature == k_no_condition) continue;
             const __m512i bit = _mm512_set1_epi32(static_cast<std::int32_t>(1u << n));
-            for (int g = 0; g < k_vector_groups; ++g)
+            for (int g = 0; g < Groups; ++g)
                 word[g] =
                     _mm512_mask_or_epi32(word[g], goes_right16(conditions[n], block, n_numeric, 16 * g), word[g], bit);
         }
-        for (int g = 0; g < k_vector_groups; ++g) {
+        for (int g = 0; g < Groups; ++g) {
             __m512i node = _mm512_setzero_si512();
             for (int level = 0; level < depth; ++level) {
                 const __m512i right = _mm512_and_si512(_mm512_srlv_epi32(word[g], node), one);
@@ -164,39 +166,34 @@ GBRL_TARGET_AVX512 inline void packed_leaf_indices(const packed_trees& packed, i
 
 /// sums[g] += output d's leaf values for the 16 samples of each register g: a permute of the
 /// output's 16 (or, at depth 5, 32) leaves.
-GBRL_TARGET_AVX512 inline void add_packed_leaf_values(const float* values, int depth,
-                                                      const __m512i (&leaf)[k_vector_groups],
-                                                      __m512 (&sums)[k_vector_groups]) {
+template <int Groups>
+GBRL_TARGET_AVX512 inline void add_packed_leaf_values(const float* values, int depth, const __m512i (&leaf)[Groups],
+                                                      __m512 (&sums)[Groups]) {
     const __m512 low = _mm512_loadu_ps(values);
     if (depth <= 4) {
-        for (int g = 0; g < k_vector_groups; ++g) sums[g] = _mm512_add_ps(sums[g], _mm512_permutexvar_ps(leaf[g], low));
+        for (int g = 0; g < Groups; ++g) sums[g] = _mm512_add_ps(sums[g], _mm512_permutexvar_ps(leaf[g], low));
         return;
     }
     const __m512 high = _mm512_loadu_ps(values + 16);
-    for (int g = 0; g < k_vector_groups; ++g)
-        sums[g] = _mm512_add_ps(sums[g], _mm512_permutex2var_ps(low, leaf[g], high));
+    for (int g = 0; g < Groups; ++g) sums[g] = _mm512_add_ps(sums[g], _mm512_permutex2var_ps(low, leaf[g], high));
 }
 
 /// Moves the block's first Outputs rows of sums between block.sums and registers.
-template <int Outputs>
-GBRL_TARGET_AVX512 inline void load_block_sums(const transposed_block& block,
-                                               __m512 (&sums)[Outputs][k_vector_groups]) {
+template <int Outputs, int Groups>
+GBRL_TARGET_AVX512 inline void load_block_sums(const transposed_block& block, __m512 (&sums)[Outputs][Groups]) {
     for (int d = 0; d < Outputs; ++d)
-        for (int g = 0; g < k_vector_groups; ++g)
-            sums[d][g] = _mm512_loadu_ps(block.sums.data() + d * k_predict_block + 16 * g);
+        for (int g = 0; g < Groups; ++g) sums[d][g] = _mm512_loadu_ps(block.sums.data() + d * k_predict_block + 16 * g);
 }
-template <int Outputs>
-GBRL_TARGET_AVX512 inline void store_block_sums(transposed_block& block,
-                                                const __m512 (&sums)[Outputs][k_vector_groups]) {
+template <int Outputs, int Groups>
+GBRL_TARGET_AVX512 inline void store_block_sums(transposed_block& block, const __m512 (&sums)[Outputs][Groups]) {
     for (int d = 0; d < Outputs; ++d)
-        for (int g = 0; g < k_vector_groups; ++g)
-            _mm512_storeu_ps(block.sums.data() + d * k_predict_block + 16 * g, sums[d][g]);
+        for (int g = 0; g < Groups; ++g) _mm512_storeu_ps(block.sums.data() + d * k_predict_block + 16 * g, sums[d][g]);
 }
 
 /// Adds trees [first, last) to the block's sums. Outputs > 0 keeps the sums in Outputs x 4
 /// registers for the whole range (the common D = 1 .. 4); 0 adds into block.sums tree by tree. Trees
 /// that are not packed are walked sample by sample on block.sums, in their place in the order.
-template <bool Greedy, int Outputs, class Forest>
+template <bool Greedy, int Outputs, int Groups, class Forest>
 GBRL_TARGET_AVX512 void add_trees_avx512(const Forest& forest, const feature_view& features, index_t first_tree,
                                          index_t last_tree, index_t begin, index_t count, transposed_block& block) {
     const packed_trees& packed = forest.packed();
@@ -205,35 +202,57 @@ GBRL_TARGET_AVX512 void add_trees_avx512(const Forest& forest, const feature_vie
     const bool has_codes = features.n_categorical() > 0;
     // With Outputs = 0 the one row of registers is a scratch row, loaded and stored per output.
     constexpr int k_rows = Outputs > 0 ? Outputs : 1;
-    __m512 sums[k_rows][k_vector_groups];
-    if constexpr (Outputs > 0) load_block_sums<k_rows>(block, sums);
-    __m512i leaf[k_vector_groups];
+    __m512 sums[k_rows][Groups];
+    if constexpr (Outputs > 0) load_block_sums<k_rows, Groups>(block, sums);
+    __m512i leaf[Groups];
     for (index_t t = first_tree; t < last_tree; ++t) {
         const int depth = packed.depth(t);
         if (depth < 0) {
-            if constexpr (Outputs > 0) store_block_sums<k_rows>(block, sums);
+            if constexpr (Outputs > 0) store_block_sums<k_rows, Groups>(block, sums);
             for (index_t i = 0; i < count; ++i) {
                 const float* values =
                     forest.leaf(t, features.numeric_row(begin + i), has_codes ? features.code_row(begin + i) : nullptr);
                 for (index_t d = 0; d < n_outputs; ++d)
                     block.sums[static_cast<std::size_t>(d * k_predict_block + i)] += values[d];
             }
-            if constexpr (Outputs > 0) load_block_sums<k_rows>(block, sums);
+            if constexpr (Outputs > 0) load_block_sums<k_rows, Groups>(block, sums);
             continue;
         }
-        packed_leaf_indices<Greedy>(packed, t, depth, block, n_numeric, leaf);
+        packed_leaf_indices<Greedy, Groups>(packed, t, depth, block, n_numeric, leaf);
         if constexpr (Outputs > 0) {
             for (int d = 0; d < Outputs; ++d) add_packed_leaf_values(packed.leaves(t, d), depth, leaf, sums[d]);
         } else {
             for (index_t d = 0; d < n_outputs; ++d) {
                 float* row = block.sums.data() + d * k_predict_block;
-                for (int g = 0; g < k_vector_groups; ++g) sums[0][g] = _mm512_loadu_ps(row + 16 * g);
+                for (int g = 0; g < Groups; ++g) sums[0][g] = _mm512_loadu_ps(row + 16 * g);
                 add_packed_leaf_values(packed.leaves(t, d), depth, leaf, sums[0]);
-                for (int g = 0; g < k_vector_groups; ++g) _mm512_storeu_ps(row + 16 * g, sums[0][g]);
+                for (int g = 0; g < Groups; ++g) _mm512_storeu_ps(row + 16 * g, sums[0][g]);
             }
         }
     }
-    if constexpr (Outputs > 0) store_block_sums<k_rows>(block, sums);
+    if constexpr (Outputs > 0) store_block_sums<k_rows, Groups>(block, sums);
+}
+
+template <bool Greedy, int Groups, class Forest>
+void add_trees_with_groups(const Forest& forest, const feature_view& features, index_t first_tree, index_t last_tree,
+                           index_t begin, index_t count, transposed_block& block) {
+    switch (forest.n_outputs()) {
+    case 1:
+        add_trees_avx512<Greedy, 1, Groups>(forest, features, first_tree, last_tree, begin, count, block);
+        break;
+    case 2:
+        add_trees_avx512<Greedy, 2, Groups>(forest, features, first_tree, last_tree, begin, count, block);
+        break;
+    case 3:
+        add_trees_avx512<Greedy, 3, Groups>(forest, features, first_tree, last_tree, begin, count, block);
+        break;
+    case 4:
+        add_trees_avx512<Greedy, 4, Groups>(forest, features, first_tree, last_tree, begin, count, block);
+        break;
+    default:
+        add_trees_avx512<Greedy, 0, Groups>(forest, features, first_tree, last_tree, begin, count, block);
+        break;
+    }
 }
 
 /// Adds trees [first, last) to the block of samples [begin, end).
@@ -266,23 +285,10 @@ void predict_block_avx512(const Forest& forest, const feature_view& features, co
         for (index_t i = 0; i < count; ++i) row[i] = predictions[(begin + i) * n_outputs + d];
         std::fill(row + count, row + k_predict_block, 0.0f);
     }
-    switch (n_outputs) {
-    case 1:
-        add_trees_avx512<greedy, 1>(forest, features, first_tree, last_tree, begin, count, block);
-        break;
-    case 2:
-        add_trees_avx512<greedy, 2>(forest, features, first_tree, last_tree, begin, count, block);
-        break;
-    case 3:
-        add_trees_avx512<greedy, 3>(forest, features, first_tree, last_tree, begin, count, block);
-        break;
-    case 4:
-        add_trees_avx512<greedy, 4>(forest, features, first_tree, last_tree, begin, count, block);
-        break;
-    default:
-        add_trees_avx512<greedy, 0>(forest, features, first_tree, last_tree, begin, count, block);
-        break;
-    }
+    if (count <= 16)
+        add_trees_with_groups<greedy, 1>(forest, features, first_tree, last_tree, begin, count, block);
+    else
+        add_trees_with_groups<greedy, k_vector_groups>(forest, features, first_tree, last_tree, begin, count, block);
     for (index_t d = 0; d < n_outputs; ++d)
         for (index_t i = 0; i < count; ++i)
             predictions[(begin + i) * n_outputs + d] = block.sums[static_cast<std::size_t>(d * k_predict_block + i)];
