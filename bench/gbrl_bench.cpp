@@ -9,9 +9,11 @@
 //   predict/       ensemble::predict over K trees                         (cases_predict.hpp)
 //   cache_update/  ensemble::update after one new tree, 65,536 rows       (cases_cache.hpp)
 //   ppo/           PPO on CartPole-v1 for 1M steps, a child process each  (cases_ppo.hpp)
+//   limits/        read bandwidth, root-histogram update rate             (cases_limits.hpp)
 
 #include "cases_cache.hpp"
 #include "cases_fit.hpp"
+#include "cases_limits.hpp"
 #include "cases_ppo.hpp"
 #include "cases_predict.hpp"
 #include "harness.hpp"
@@ -74,6 +76,10 @@ nlohmann::json case_descriptions() {
          "since its exec; its ru_maxrss would "
          "include this process's peak, which Linux carries across exec). One run, "
          "not repeated."},
+        {"limits",
+         "read_bandwidth: one thread summing the 8-byte words of an array of `bytes` (512 MiB: main memory; 1 MiB: "
+         "L2), gb_per_s = bytes / median. histogram_root: cpu::build_histogram of one node of all N samples (64 "
+         "features, 256 quantile bins), ns_per_update = median / (N x 64)."},
     };
 }
 
@@ -169,6 +175,7 @@ int run(int argc, char** argv) {
     gbrl::bench::run_predict_cases(s);
     gbrl::bench::run_cache_cases(s);
     gbrl::bench::run_ppo_cases(s);
+    gbrl::bench::run_limit_cases(s);
     if (!options.list_only) {
         s.finish();
         std::printf("wrote %s\n", options.out.string().c_str());
