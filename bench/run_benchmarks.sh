@@ -1,25 +1,28 @@
 #!/usr/bin/env bash
-# Builds gbrl_bench and runs its full sweep, from any directory:
+# Builds gbrl_bench and runs the whole sweep of docs/benchmarks.md, from any directory:
 #
-#   bench/run_benchmarks.sh [gbrl_bench options]      e.g. --filter fit/ --threads 1 --exclude ppo/
+#   bench/run_benchmarks.sh [extra gbrl_bench options]     e.g. --repetitions 3
 #
-# Results go to bench_results/benchmarks.json under the repository root unless --out is given. The
-# build is Release in build/bench, without tests or examples, with two jobs. The full sweep takes a
-# long while (the fit and predict sweeps, then two PPO runs of 1M steps per thread count); run it
-# on a machine that is otherwise idle, since other work moves every figure.
+# Writes bench_results/benchmarks_{t1,t2,small_batches,limits}.json under the repository root, then
+# docs/plots/*.svg and docs/benchmark-cases.md (bench/benchmark_report.py). The build is Release in
+# build/bench, without tests or examples, with two jobs. About 15 minutes on the 2-core machine; run
+# it on a machine that is otherwise idle, since other work moves every figure (two-thread ones most).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="$root/build/bench"
+results="$root/bench_results"
 
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=Release \
   -DGBRL_BUILD_TESTS=OFF -DGBRL_BUILD_EXAMPLES=OFF -DGBRL_BUILD_BENCHMARKS=ON -DGBRL_INSTALL=OFF
 cmake --build "$build" --target gbrl_bench -j2
+bench="$build/bench/gbrl_bench"
 
-out=(--out "$root/bench_results/benchmarks.json")
-for argument in "$@"; do
-  case "$argument" in
-    --out | --out=*) out=() ;;
-  esac
-done
 echo "load before the run: $(cat /proc/loadavg)"
-"$build/bench/gbrl_bench" "${out[@]}" "$@"
+"$bench" --threads 1 --repetitions 5 --budget 10 --exclude ppo/ --exclude limits/ \
+  --out "$results/benchmarks_t1.json" "$@"
+"$bench" --threads 2 --repetitions 5 --budget 10 --exclude ppo/ --exclude limits/ \
+  --out "$results/benchmarks_t2.json" "$@"
+"$bench" --threads 1,2 --repetitions 5 --budget 10 --filter /N16/ --filter ppo/ \
+  --out "$results/benchmarks_small_batches.json" "$@"
+"$bench" --threads 1 --repetitions 5 --filter limits/ --out "$results/benchmarks_limits.json" "$@"
+python3 "$root/bench/benchmark_report.py" "$results"/benchmarks_{t1,t2,small_batches,limits}.json
