@@ -9,6 +9,7 @@ option(GBRL_BUILD_EXAMPLES "Build gbrl's examples" ${PROJECT_IS_TOP_LEVEL})
 option(GBRL_BUILD_BENCHMARKS "Build gbrl's benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(GBRL_INSTALL "Generate gbrl's install rules" ${PROJECT_IS_TOP_LEVEL})
 option(GBRL_ENABLE_OPENMP "Use OpenMP threads where OpenMP is found" ON)
+option(GBRL_ENABLE_CUDA "Build the CUDA backend library gbrl::cuda where a CUDA compiler is found" ON)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.11 REQUIRED)
@@ -31,6 +32,35 @@ if(GBRL_ENABLE_OPENMP)
   endif()
 endif()
 
+# --- CUDA: the optional static library gbrl::cuda (cuda/*.cu) ------------------------------------------
+# Built where GBRL_ENABLE_CUDA is ON and check_language finds a CUDA compiler; the headers compile
+# without it. Users of the cuda backend link gbrl::cuda, which carries GBRL_HAS_CUDA_LIBRARY.
+set(GBRL_HAS_CUDA OFF)
+if(GBRL_ENABLE_CUDA)
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+      set(CMAKE_CUDA_ARCHITECTURES 90) # Hopper; override with -DCMAKE_CUDA_ARCHITECTURES=...
+    endif()
+    enable_language(CUDA)
+    find_package(CUDAToolkit REQUIRED)
+    set(GBRL_HAS_CUDA ON)
+    file(GLOB GBRL_CUDA_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cuda/*.cu)
+    add_library(gbrl_cuda STATIC ${GBRL_CUDA_SOURCES})
+    add_library(gbrl::cuda ALIAS gbrl_cuda)
+    set_target_properties(gbrl_cuda PROPERTIES EXPORT_NAME cuda
+                                               POSITION_INDEPENDENT_CODE ON)
+    target_link_libraries(gbrl_cuda PUBLIC gbrl CUDA::cudart)
+    target_compile_definitions(gbrl_cuda PUBLIC GBRL_HAS_CUDA_LIBRARY)
+    target_compile_options(gbrl_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-std=c++20 --expt-relaxed-constexpr>)
+    message(STATUS "gbrl: building gbrl::cuda with ${CMAKE_CUDA_COMPILER} for CUDA architectures "
+                   "${CMAKE_CUDA_ARCHITECTURES}")
+  else()
+    message(STATUS "gbrl: no CUDA compiler found; gbrl::cuda is not built (the headers still work)")
+  endif()
+endif()
+
 # Warnings for gbrl's own programs only; consumers never inherit them.
 add_library(gbrl_warnings INTERFACE)
 target_compile_options(gbrl_warnings INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow>)
@@ -49,6 +79,9 @@ endif()
 
 if(GBRL_INSTALL)
   install(TARGETS gbrl EXPORT gbrlTargets)
+  if(GBRL_HAS_CUDA)
+    install(TARGETS gbrl_cuda EXPORT gbrlTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  endif()
   install(DIRECTORY include/gbrl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   set(GBRL_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/gbrl)
   install(EXPORT gbrlTargets NAMESPACE gbrl:: DESTINATION ${GBRL_CMAKE_DIR})

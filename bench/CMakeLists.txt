@@ -25,3 +25,9 @@ if(GBRL_BENCH_XGBOOST)
   target_include_directories(gbrl_bench_xgboost SYSTEM PRIVATE ${GBRL_XGBOOST_INCLUDE_DIR})
   target_link_libraries(gbrl_bench_xgboost PRIVATE gbrl::gbrl gbrl_warnings ${GBRL_XGBOOST_LIBRARY})
 endif()
+
+# The CUDA backend against the CPU backend (issue 5), where gbrl::cuda is built.
+if(TARGET gbrl::cuda)
+  add_executable(gbrl_bench_cuda gbrl_bench_cuda.cpp)
+  target_link_libraries(gbrl_bench_cuda PRIVATE gbrl::cuda gbrl::gbrl gbrl_warnings CLI11::CLI11)
+endif()

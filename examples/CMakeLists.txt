@@ -17,6 +17,11 @@ add_executable(gbrl_train gbrl_train/main.cpp gbrl_train/run_oblivious_cosine.cp
                           gbrl_train/run_greedy_cosine.cpp gbrl_train/run_greedy_l2.cpp)
 target_include_directories(gbrl_train PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gbrl_train_generated)
 target_link_libraries(gbrl_train PRIVATE gbrl::gbrl gbrl_warnings CLI11::CLI11)
+if(TARGET gbrl::cuda) # --device cuda
+  target_sources(gbrl_train PRIVATE gbrl_train/run_cuda.cpp)
+  target_link_libraries(gbrl_train PRIVATE gbrl::cuda)
+  target_compile_definitions(gbrl_train PRIVATE GBRL_TRAIN_WITH_CUDA)
+endif()
 
 # `cmake --workflow --preset example` builds and runs the main job through this target: PPO on
 # CartPole-v1 with the paper's settings, with live progress.

@@ -12,3 +12,28 @@ target_link_libraries(gbrl_tests PRIVATE gbrl_test_main gbrl::gbrl gbrl_warnings
 catch_discover_tests(gbrl_tests)
 add_subdirectory(cmake)
 add_subdirectory(gbrl_train)
+
+# --- CUDA (issue 5) ----------------------------------------------------------------------------------
+# The cuda backend without gbrl::cuda linked fails to build, saying what to link (needs no CUDA).
+add_library(gbrl_failtest_cuda_without_library OBJECT EXCLUDE_FROM_ALL cuda/failtest/cuda_without_library.cpp)
+add_library(gbrl_failtest_cuda_without_library_control OBJECT cuda/failtest/cuda_without_library.cpp)
+target_compile_definitions(gbrl_failtest_cuda_without_library_control PRIVATE GBRL_FAILTEST_VALID)
+foreach(target IN ITEMS gbrl_failtest_cuda_without_library gbrl_failtest_cuda_without_library_control)
+  target_link_libraries(${target} PRIVATE gbrl::gbrl gbrl_warnings)
+endforeach()
+add_test(NAME packaging.failtest.cuda_without_library
+         COMMAND "${CMAKE_COMMAND}" "-DBUILD_DIR=${CMAKE_BINARY_DIR}" "-DBUILD_TYPE=$<CONFIG>"
+                 "-DCONTROL_TARGET=gbrl_failtest_cuda_without_library_control"
+                 "-DTARGET=gbrl_failtest_cuda_without_library"
+                 -P "${CMAKE_CURRENT_SOURCE_DIR}/cuda/expect_link_message.cmake")
+set_tests_properties(packaging.failtest.cuda_without_library PROPERTIES RESOURCE_LOCK gbrl_build_tree
+                                                                        LABELS packaging TIMEOUT 300)
+
+# The GPU tests: built where gbrl::cuda is; skipped (CTest SKIP_RETURN_CODE) where no GPU is present.
+if(TARGET gbrl::cuda)
+  add_executable(gbrl_cuda_tests cuda/cuda_test_main.cpp cuda/cuda_backend_gpu.cpp)
+  target_include_directories(gbrl_cuda_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(gbrl_cuda_tests PRIVATE gbrl::cuda gbrl::gbrl gbrl_warnings Catch2::Catch2)
+  add_test(NAME cuda.gpu_tests COMMAND gbrl_cuda_tests)
+  set_tests_properties(cuda.gpu_tests PROPERTIES SKIP_RETURN_CODE 77 LABELS cuda TIMEOUT 600)
+endif()

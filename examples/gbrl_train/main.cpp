@@ -7,6 +7,10 @@
 #include "embedded_configs.hpp"
 #include "run_options.hpp"
 
+#if defined(GBRL_TRAIN_WITH_CUDA)
+#include <gbrl/backend/cuda.hpp>
+#endif
+
 #include <gbrl/core/error.hpp>
 #include <gbrl/rl/envs/registry.hpp>
 
@@ -76,6 +80,15 @@ gbrl::rl::on_policy_config to_config(const nlohmann::json& json) {
 }
 
 int run(const gbrl::rl::on_policy_config& config, const gbrl_train::run_options& options) {
+#if defined(GBRL_TRAIN_WITH_CUDA)
+    if (options.cuda) {
+        if (config.learner == "oblivious")
+            return config.criterion == "cosine" ? gbrl_train::run_oblivious_cosine_cuda(config, options)
+                                                : gbrl_train::run_oblivious_l2_cuda(config, options);
+        return config.criterion == "cosine" ? gbrl_train::run_greedy_cosine_cuda(config, options)
+                                            : gbrl_train::run_greedy_l2_cuda(config, options);
+    }
+#endif
     if (config.learner == "oblivious")
         return config.criterion == "cosine" ? gbrl_train::run_oblivious_cosine(config, options)
                                             : gbrl_train::run_oblivious_l2(config, options);
@@ -112,18 +125,29 @@ int main(int argc, char** argv) {
     app.add_option("--eval-episodes", eval_episodes, "deterministic evaluation episodes at the end (0: none)")
         ->capture_default_str();
     app.add_option("--set", overrides, "override one setting, key=value (repeatable), e.g. --set n_envs=16");
-    app.add_option("--device", device, "cpu (the CUDA backend is not built yet)")->capture_default_str();
+    app.add_option("--device", device,
+                   "cpu, or cuda: the ensembles on the GPU (builds with gbrl::cuda; see docs/cuda.md)")
+        ->capture_default_str();
     app.add_flag("--quiet", quiet, "no progress output");
     CLI11_PARSE(app, argc, argv);
 
     try {
-        gbrl::detail::require(device == "cpu", "--device ", device,
-                              " is not available: this build has only the CPU backend");
+        gbrl::detail::require(device == "cpu" || device == "cuda", "--device must be cpu or cuda, got ", device);
+#if defined(GBRL_TRAIN_WITH_CUDA)
+        gbrl::detail::require(
+            device == "cpu" || gbrl::cuda_detail::device_available(),
+            "--device cuda is not available: no GPU can be used here: ", gbrl::cuda_detail::device_description());
+#else
+        gbrl::detail::require(device == "cpu", "--device cuda is not available: this gbrl_train was built without "
+                                               "the CUDA backend (gbrl::cuda is built where CMake finds a CUDA "
+                                               "compiler and GBRL_ENABLE_CUDA is ON)");
+#endif
         gbrl::detail::require(eval_episodes >= 0, "--eval-episodes must be >= 0, got ", eval_episodes);
         gbrl_train::run_options options;
         options.eval_episodes = eval_episodes;
         options.quiet = quiet;
         options.resume = resume;
+        options.cuda = device == "cuda";
 
         nlohmann::json json;
         if (resume) {

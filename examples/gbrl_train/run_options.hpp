@@ -12,6 +12,7 @@ struct run_options {
     bool resume = false;       ///< continue the run saved in out/checkpoint
     int eval_episodes = 10;    ///< deterministic evaluation episodes at the end (0: none)
     bool quiet = false;        ///< no progress output
+    bool cuda = false;         ///< ensembles on the cuda backend (--device cuda)
 };
 
 /// Trains with the learner and criterion named in config; defined once per pair in run_*.cpp so the
@@ -20,5 +21,10 @@ int run_oblivious_cosine(const gbrl::rl::on_policy_config& config, const run_opt
 int run_oblivious_l2(const gbrl::rl::on_policy_config& config, const run_options& options);
 int run_greedy_cosine(const gbrl::rl::on_policy_config& config, const run_options& options);
 int run_greedy_l2(const gbrl::rl::on_policy_config& config, const run_options& options);
+/// The same on the cuda backend (run_cuda.cpp; only in builds with gbrl::cuda).
+int run_oblivious_cosine_cuda(const gbrl::rl::on_policy_config& config, const run_options& options);
+int run_oblivious_l2_cuda(const gbrl::rl::on_policy_config& config, const run_options& options);
+int run_greedy_cosine_cuda(const gbrl::rl::on_policy_config& config, const run_options& options);
+int run_greedy_l2_cuda(const gbrl::rl::on_policy_config& config, const run_options& options);
 
 } // namespace gbrl_train

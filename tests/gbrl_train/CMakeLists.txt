@@ -29,7 +29,10 @@ gbrl_train_error_test(malformed_override "--set gamma" "--set expects key=value"
 gbrl_train_error_test(missing_config "--config no_such_file.json" "cannot read config file no_such_file.json")
 gbrl_train_error_test(broken_config "--config broken.json" "is not valid JSON")
 gbrl_train_error_test(config_with_unknown_key "--config unknown_key.json" "unknown setting \"n_envz\"")
-gbrl_train_error_test(unavailable_device "--device cuda" "not available")
+# With every GPU hidden, --device cuda must say it is not available, with or without the CUDA backend.
+gbrl_train_error_test(unavailable_device "--device cuda" "--device cuda is not available")
+set_tests_properties(gbrl_train.error.unavailable_device PROPERTIES ENVIRONMENT "CUDA_VISIBLE_DEVICES=-1")
+gbrl_train_error_test(unknown_device "--device tpu" "--device must be cpu or cuda, got tpu")
 gbrl_train_error_test(resume_without_folder "--resume" "--resume needs --out")
 gbrl_train_error_test(resume_without_checkpoint "--resume --out no_such_run" "cannot read config file")
 gbrl_train_error_test(resume_with_other_settings "--resume --out run --env Acrobot-v1" "only --steps")

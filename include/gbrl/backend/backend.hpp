@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <span>
 #include <string_view>
+#include <type_traits>
 
 namespace gbrl {
 
@@ -28,5 +29,29 @@ concept backend = requires(const binned_matrix& binned, const row_matrix& split_
     { B::predict(greedy, features, tree, tree, predictions, n_threads) } -> std::same_as<void>;
     { B::predict(oblivious, features, tree, tree, predictions, n_threads) } -> std::same_as<void>;
 };
+
+// --- The device seam (issue 5) ---------------------------------------------------------------------
+// A backend may keep per-ensemble state (cuda: the ensemble's trees mirrored on the device) by
+// declaring `template <class Forest> class state`; the ensemble then holds one, and calls the
+// backend's stateful predict(state, forest, ...) and grow<Learner, Leaf>(state, input) where the
+// backend has them, else the stateless calls above. cpu declares none, so its path is unchanged.
+namespace detail {
+
+struct no_backend_state {};
+
+template <class B, class Forest> struct backend_state_of { using type = no_backend_state; };
+template <class B, class Forest>
+requires requires { typename B::template state<Forest>; }
+struct backend_state_of<B, Forest> {
+    using type = typename B::template state<Forest>;
+};
+
+/// The state an ensemble of this backend and forest keeps (empty for stateless backends).
+template <class B, class Forest> using backend_state_t = typename backend_state_of<B, Forest>::type;
+
+template <class B, class Forest>
+inline constexpr bool is_stateful_backend = !std::is_same_v<backend_state_t<B, Forest>, no_backend_state>;
+
+} // namespace detail
 
 } // namespace gbrl

@@ -109,6 +109,15 @@ class ensemble {
     /// Advanced: observations as a view whose storage the caller keeps alive for the call.
     index_t step(const feature_view& features, const matrix_cref& gradients) {
         validate_features(features, false, "step");
+        // Device seam (issue 5): a backend that grows this kind of tree wholly on the device (cuda:
+        // oblivious trees on numeric features) bins the batch there too.
+        if constexpr (requires {
+                          Backend::template grows_on_device<Learner, Generator, Leaf>(features, settings_.tree,
+                                                                                      settings_.n_outputs);
+                      })
+            if (Backend::template grows_on_device<Learner, Generator, Leaf>(features, settings_.tree,
+                                                                            settings_.n_outputs))
+                return grow_on_device_and_append(features, gradients);
         return grow_and_append(features, bin_numeric<Generator>(features, settings_.tree.n_bins, settings_.n_threads),
                                gradients);
     }
@@ -155,7 +164,7 @@ class ensemble {
         detail::require(range.first >= 0 && range.first <= range.last && range.last <= n_trees(), "tree range [",
                         range.first, ", ", range.last, ") is not inside the ", n_trees(), " trees");
         row_matrix out = bias_.transpose().replicate(features.rows(), 1);
-        Backend::predict(forest_, features, range.first, range.last, out.data(), settings_.n_threads);
+        backend_predict(features, range.first, range.last, out.data());
         return out;
     }
 
@@ -212,7 +221,7 @@ class ensemble {
             if (!any_unseen) strings = string_matrix();
         }
         const feature_view features = feature_view::of(cache.numeric(), cache.codes());
-        Backend::predict(forest_, features, applied, n_trees(), predictions.data(), settings_.n_threads);
+        backend_predict(features, applied, n_trees(), predictions.data());
         applied = n_trees();
     }
 
@@ -229,7 +238,33 @@ class ensemble {
         const growth_input input{binned,         split_gradients,
                                  gradients,      split_constraints{tree.min_data_in_leaf, feature_weights_},
                                  tree.max_depth, settings_.n_threads};
-        tree_type grown = Learner::template grow<Backend, Leaf>(input);
+        tree_type grown;
+        if constexpr (detail::is_stateful_backend<Backend, forest_type>)
+            grown = Backend::template grow<Learner, Leaf>(backend_state_, input);
+        else
+            grown = Learner::template grow<Backend, Leaf>(input);
+        return append_grown(std::move(grown));
+    }
+
+    /// Device seam: the tree grown by the backend from the unbinned batch.
+    index_t grow_on_device_and_append(const feature_view& features, const matrix_cref& gradients) {
+        detail::require_finite_matrix(gradients, features.rows(), settings_.n_outputs, "gradients");
+        row_matrix split_gradients;
+        criterion_type::prepare(gradients, split_gradients);
+        return append_grown(Backend::template grow_on_device<Learner, Generator, Leaf>(
+            backend_state_, features, split_gradients, gradients, settings_.tree, feature_weights_));
+    }
+
+    /// Device seam: predictions += trees [first, last) through the backend (with its state if it has one).
+    void backend_predict(const feature_view& features, index_t first, index_t last, float* predictions) const {
+        if constexpr (detail::is_stateful_backend<Backend, forest_type>)
+            Backend::predict(backend_state_, forest_, features, first, last, predictions, settings_.n_threads);
+        else
+            Backend::predict(forest_, features, first, last, predictions, settings_.n_threads);
+    }
+
+    /// Scales a grown tree's leaves by the learning rates, checks them and appends the tree.
+    index_t append_grown(tree_type grown) {
         scale_leaves(grown.leaf_values, n_trees());
         const auto n_outputs = static_cast<std::size_t>(settings_.n_outputs);
         for (std::size_t k = 0; k < grown.leaf_values.size(); ++k)
@@ -282,6 +317,9 @@ class ensemble {
     /// Distinguishes ensembles so that a cache is only ever updated by the one that made it (copies
     /// share it: they share the trees the cache holds).
     std::uint64_t identity_ = next_identity();
+    /// Device seam: the backend's per-ensemble state (cuda: the trees mirrored on the device; empty
+    /// for cpu). Mutable because predict is const; the state locks itself.
+    [[no_unique_address]] mutable detail::backend_state_t<Backend, forest_type> backend_state_;
 
     static std::uint64_t next_identity() {
         static std::atomic<std::uint64_t> counter{0};

@@ -1,0 +1,212 @@
+#pragma once
+// What every translation unit of gbrl::cuda shares: checked CUDA calls, checked launches with
+// constexpr launch shapes, geometrically grown device buffers, and the context's implementation.
+
+#include "gbrl/backend/cuda.hpp"
+
+#include <cuda_runtime.h>
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace gbrl::cuda_detail {
+
+/// Throws cuda_error naming the call when a CUDA runtime call fails.
+inline void check(cudaError_t status, const char* call) {
+    if (status != cudaSuccess)
+        throw cuda_error(detail::concat("gbrl::cuda: ", call, " failed: ", cudaGetErrorName(status), " (",
+                                        cudaGetErrorString(status), ")"));
+}
+#define GBRL_CUDA_CHECK(call) ::gbrl::cuda_detail::check((call), #call)
+
+/// A kernel's launch shape: threads per block and dynamic shared memory, fixed at compile time; the
+/// grid is computed from the problem at each launch.
+struct launch_shape {
+    unsigned threads = 256;
+    std::size_t shared_bytes = 0;
+};
+
+/// Launches kernel<<<grid, shape>>>(args...) on the stream and checks the launch, naming the kernel.
+template <class... Params, class... Args>
+void launch(const char* name, void (*kernel)(Params...), dim3 grid, launch_shape shape, std::size_t shared_bytes,
+            cudaStream_t stream, Args&&... args) {
+    if (grid.x == 0 || grid.y == 0 || grid.z == 0) return;
+    kernel<<<grid, shape.threads, shared_bytes, stream>>>(std::forward<Args>(args)...);
+    const cudaError_t status = cudaGetLastError();
+    if (status != cudaSuccess)
+        throw cuda_error(detail::concat("gbrl::cuda: launch of ", name, " failed: ", cudaGetErrorName(status), " (",
+                                        cudaGetErrorString(status), ")"));
+}
+#define GBRL_CUDA_LAUNCH(kernel, grid, shape, shared, stream, ...)                                                     \
+    ::gbrl::cuda_detail::launch(#kernel, kernel, grid, shape, shared, stream, __VA_ARGS__)
+
+inline unsigned blocks_for(index_t items, unsigned per_block) {
+    return static_cast<unsigned>((items + per_block - 1) / per_block);
+}
+
+/// Device memory for n elements of T, grown geometrically (capacity doubles) and kept.
+template <class T> class device_buffer {
+  public:
+    device_buffer() = default;
+    device_buffer(const device_buffer&) = delete;
+    device_buffer& operator=(const device_buffer&) = delete;
+    device_buffer(device_buffer&& other) noexcept { swap(other); }
+    device_buffer& operator=(device_buffer&& other) noexcept {
+        device_buffer moved(std::move(other));
+        swap(moved);
+        return *this;
+    }
+    ~device_buffer() {
+        if (data_ != nullptr) cudaFree(data_); // never throws from a destructor
+    }
+    void swap(device_buffer& other) noexcept {
+        std::swap(data_, other.data_);
+        std::swap(capacity_, other.capacity_);
+    }
+
+    /// Makes room for n elements; keep_contents copies the old elements over when it moves.
+    T* reserve(std::size_t n, bool keep_contents = false, std::size_t used = 0) {
+        if (n <= capacity_) return data_;
+        std::size_t capacity = std::max<std::size_t>(capacity_ * 2, 64);
+        while (capacity < n) capacity *= 2;
+        T* fresh = nullptr;
+        GBRL_CUDA_CHECK(cudaMalloc(reinterpret_cast<void**>(&fresh), capacity * sizeof(T)));
+        if (keep_contents && used > 0) {
+            const cudaError_t status = cudaMemcpy(fresh, data_, used * sizeof(T), cudaMemcpyDeviceToDevice);
+            if (status != cudaSuccess) {
+                cudaFree(fresh);
+                check(status, "cudaMemcpy(device to device) growing a buffer");
+            }
+        }
+        if (data_ != nullptr) GBRL_CUDA_CHECK(cudaFree(data_));
+        data_ = fresh;
+        capacity_ = capacity;
+        return data_;
+    }
+    [[nodiscard]] T* data() const { return data_; }
+    [[nodiscard]] std::size_t capacity() const { return capacity_; }
+    [[nodiscard]] std::size_t bytes() const { return capacity_ * sizeof(T); }
+
+  private:
+    T* data_ = nullptr;
+    std::size_t capacity_ = 0;
+};
+
+/// Host memory pinned for fast transfers, grown geometrically.
+template <class T> class pinned_buffer {
+  public:
+    pinned_buffer() = default;
+    pinned_buffer(const pinned_buffer&) = delete;
+    pinned_buffer& operator=(const pinned_buffer&) = delete;
+    ~pinned_buffer() {
+        if (data_ != nullptr) cudaFreeHost(data_);
+    }
+    T* reserve(std::size_t n) {
+        if (n <= capacity_) return data_;
+        std::size_t capacity = std::max<std::size_t>(capacity_ * 2, 64);
+        while (capacity < n) capacity *= 2;
+        if (data_ != nullptr) GBRL_CUDA_CHECK(cudaFreeHost(data_));
+        data_ = nullptr;
+        capacity_ = 0;
+        GBRL_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&data_), capacity * sizeof(T)));
+        capacity_ = capacity;
+        return data_;
+    }
+    [[nodiscard]] T* data() const { return data_; }
+
+  private:
+    T* data_ = nullptr;
+    std::size_t capacity_ = 0;
+};
+
+/// One condition of a mirrored tree, 8 bytes: numeric features compare x > value; categorical ones
+/// (feature >= n_numeric) compare code == category, the category's bits stored in value.
+struct device_condition {
+    std::int32_t feature;
+    float value;
+};
+/// One node of a mirrored greedy tree, 12 bytes: an inner node (feature >= 0) goes to left or
+/// left + 1; a leaf stores -1 - its leaf index in feature.
+struct device_node {
+    std::int32_t feature;
+    std::int32_t left;
+    float value;
+};
+
+/// A forest's trees on the device: conditions (oblivious) or nodes (greedy), leaf values, and the
+/// per-tree offsets into both; appended tree by tree, storage grown geometrically.
+struct device_forest {
+    device_buffer<device_condition> conditions;
+    device_buffer<device_node> nodes;
+    device_buffer<float> leaves;
+    device_buffer<std::int32_t> structure_begin; ///< n_trees + 1 offsets into conditions or nodes
+    device_buffer<std::int32_t> leaf_begin;      ///< n_trees + 1 offsets into leaves (floats)
+    index_t n_trees = 0;
+    std::size_t n_structure = 0;
+    std::size_t n_leaves = 0;
+    bool greedy = false;
+    index_t n_outputs = 0;
+    index_t n_numeric = 0;
+    [[nodiscard]] std::size_t bytes() const {
+        return conditions.bytes() + nodes.bytes() + leaves.bytes() + structure_begin.bytes() + leaf_begin.bytes();
+    }
+};
+
+/// Device scratch of tree growth, kept between trees.
+struct growth_scratch {
+    device_buffer<float> numeric; ///< rows x F row-major, as uploaded
+    device_buffer<float> columns; ///< F x rows, feature-major
+    device_buffer<float> sorted;  ///< F x rows, each column sorted (quantile)
+    device_buffer<unsigned char> sort_temp;
+    device_buffer<float> thresholds;          ///< F x n_bins
+    device_buffer<std::int32_t> n_thresholds; ///< F
+    device_buffer<std::uint16_t> bins;        ///< F x rows
+    device_buffer<float> split_gradients;
+    device_buffer<float> raw_gradients;
+    device_buffer<double> weights;
+    device_buffer<double> hist; ///< two levels of histograms
+    device_buffer<std::int32_t> node_of;
+    device_buffer<std::int32_t> counts; ///< per node of the next level
+    device_buffer<double> level_score;  ///< per feature: best (score, candidate)
+    device_buffer<std::int32_t> state;  ///< chosen features/bins per level, flags
+    device_buffer<float> chosen_thresholds;
+    device_buffer<double> leaf_sums;
+    device_buffer<float> leaf_values;
+    device_buffer<std::int32_t> samples;
+    pinned_buffer<float> staging;
+};
+
+struct context_impl {
+    cudaStream_t stream = nullptr;
+    cudaEvent_t events[5] = {};
+    device_forest forest;
+    growth_scratch growth;
+    // Prediction scratch.
+    device_buffer<float> features;
+    device_buffer<std::int32_t> codes;
+    device_buffer<float> predictions;
+    device_buffer<float> partials;
+    pinned_buffer<float> staging;
+    // The bound batch of host-learner growth.
+    const binned_matrix* bound = nullptr;
+    growth_timing timing;
+    float predict_kernel_ms = 0;
+
+    context_impl();
+    ~context_impl();
+    context_impl(const context_impl&) = delete;
+    context_impl& operator=(const context_impl&) = delete;
+};
+
+/// The context's implementation, made on first use.
+inline context_impl& ensure_impl(std::unique_ptr<context_impl>& impl) {
+    if (!impl) impl = std::make_unique<context_impl>();
+    return *impl;
+}
+
+} // namespace gbrl::cuda_detail

@@ -1,0 +1,518 @@
+// gbrl::cuda: the context (device memory of one ensemble), the mirrored trees, and prediction.
+//
+// Prediction is tiled over (sample block x tree block): a block of 128 threads takes 128 samples
+// (one per thread, their features staged in shared memory, feature-major so a warp reads 32
+// consecutive words) and a contiguous block of trees; each thread walks its trees and keeps the D
+// sums in registers. With one tree block the sums start at the caller's predictions and add the
+// trees in tree order, exactly as the CPU backend does, so the results are bit-identical (the
+// cache update of one tree is this case). With several tree blocks each block writes its partial
+// sums, and a second kernel adds them in tree-block order: no global atomics, deterministic.
+
+#include "common.cuh"
+
+#include <cstring>
+
+namespace gbrl::cuda_detail {
+
+namespace {
+
+constexpr int k_predict_tile = 128;
+constexpr launch_shape k_predict_shape{k_predict_tile, 0};
+constexpr launch_shape k_reduce_shape{256, 0};
+/// Largest shared feature tile; wider rows read the features from global memory.
+constexpr std::size_t k_max_tile_bytes = 48 * 1024;
+/// Outputs per kernel pass (register sums per thread); more outputs take several passes.
+constexpr int k_max_output_chunk = 4;
+
+struct predict_args {
+    const float* numeric;      ///< rows x n_numeric, row-major
+    const std::int32_t* codes; ///< rows x n_categorical, row-major
+    std::int32_t rows;
+    std::int32_t n_numeric;
+    std::int32_t n_categorical;
+    const device_condition* conditions;
+    const device_node* nodes;
+    const float* leaves;
+    const std::int32_t* structure_begin;
+    const std::int32_t* leaf_begin;
+    std::int32_t first_tree;
+    std::int32_t last_tree;
+    std::int32_t trees_per_block;
+    std::int32_t n_outputs;
+    std::int32_t first_output; ///< this pass's outputs are [first_output, first_output + chunk)
+    float* predictions;        ///< rows x n_outputs
+    float* partials;           ///< n_tree_blocks x rows x chunk, where gridDim.y > 1
+};
+
+template <bool Shared> struct sample_features {
+    const float* tile;
+    const float* numeric_row;
+    const std::int32_t* code_row;
+    int lane;
+    int n_numeric;
+    __device__ float numeric(int f) const { return Shared ? tile[f * k_predict_tile + lane] : numeric_row[f]; }
+    __device__ std::int32_t code(int c) const {
+        return Shared ? __float_as_int(tile[(n_numeric + c) * k_predict_tile + lane]) : code_row[c];
+    }
+    __device__ bool goes_right(std::int32_t feature, float value) const {
+        return feature < n_numeric ? numeric(feature) > value : code(feature - n_numeric) == __float_as_int(value);
+    }
+};
+
+template <int Chunk, bool Greedy, bool Shared> __global__ void predict_kernel(predict_args a) {
+    extern __shared__ float tile[];
+    const int lane = static_cast<int>(threadIdx.x);
+    const int first_row = static_cast<int>(blockIdx.x) * k_predict_tile;
+    const int i = first_row + lane;
+    const int n_features = a.n_numeric + a.n_categorical;
+    if constexpr (Shared) {
+        const int rows_here = min(k_predict_tile, a.rows - first_row);
+        for (int k = lane; k < rows_here * a.n_numeric; k += k_predict_tile) {
+            const int r = k / a.n_numeric;
+            const int f = k - r * a.n_numeric;
+            tile[f * k_predict_tile + r] = a.numeric[static_cast<std::size_t>(first_row + r) * a.n_numeric + f];
+        }
+        for (int k = lane; k < rows_here * a.n_categorical; k += k_predict_tile) {
+            const int r = k / a.n_categorical;
+            const int c = k - r * a.n_categorical;
+            tile[(a.n_numeric + c) * k_predict_tile + r] =
+                __int_as_float(a.codes[static_cast<std::size_t>(first_row + r) * a.n_categorical + c]);
+        }
+        __syncthreads();
+    }
+    (void)n_features;
+    if (i >= a.rows) return;
+    const sample_features<Shared> x{tile, a.numeric + static_cast<std::size_t>(i) * a.n_numeric,
+                                    a.codes + static_cast<std::size_t>(i) * a.n_categorical, lane, a.n_numeric};
+    const int first = a.first_tree + static_cast<int>(blockIdx.y) * a.trees_per_block;
+    const int last = min(a.last_tree, first + a.trees_per_block);
+    const bool single_block = gridDim.y == 1;
+    float* out = a.predictions + static_cast<std::size_t>(i) * a.n_outputs + a.first_output;
+    float sum[Chunk];
+#pragma unroll
+    for (int d = 0; d < Chunk; ++d) sum[d] = single_block ? out[d] : 0.0f;
+    for (int t = first; t < last; ++t) {
+        int leaf = 0;
+        if constexpr (Greedy) {
+            const device_node* root = a.nodes + __ldg(a.structure_begin + t);
+            device_node node = root[0];
+            while (node.feature >= 0) node = root[node.left + (x.goes_right(node.feature, node.value) ? 1 : 0)];
+            leaf = -1 - node.feature;
+        } else {
+            const int begin = __ldg(a.structure_begin + t);
+            const int depth = __ldg(a.structure_begin + t + 1) - begin;
+            for (int l = 0; l < depth; ++l) {
+                const device_condition c = a.conditions[begin + l];
+                leaf = (leaf << 1) | (x.goes_right(c.feature, c.value) ? 1 : 0);
+            }
+        }
+        const float* values = a.leaves + __ldg(a.leaf_begin + t) + leaf * a.n_outputs + a.first_output;
+#pragma unroll
+        for (int d = 0; d < Chunk; ++d) sum[d] += __ldg(values + d);
+    }
+    if (single_block) {
+#pragma unroll
+        for (int d = 0; d < Chunk; ++d) out[d] = sum[d];
+    } else {
+        float* partial = a.partials + (static_cast<std::size_t>(blockIdx.y) * a.rows + i) * Chunk;
+#pragma unroll
+        for (int d = 0; d < Chunk; ++d) partial[d] = sum[d];
+    }
+}
+
+/// Oblivious trees with the tile in shared memory: each thread takes Samples samples (lane,
+/// lane + 128, ...), so every condition is loaded once for all of them; the leaf index is built
+/// with the depth loop unrolled up to 8 levels.
+template <int Chunk, bool Categorical, int Samples> __global__ void predict_oblivious_kernel(predict_args a) {
+    extern __shared__ float tile[];
+    constexpr int width = k_predict_tile * Samples;
+    const int lane = static_cast<int>(threadIdx.x);
+    const int first_row = static_cast<int>(blockIdx.x) * width;
+    const int rows_here = min(width, a.rows - first_row);
+    const int n_features = a.n_numeric + a.n_categorical;
+    for (int k = lane; k < width * n_features; k += k_predict_tile) {
+        const int r = k % width;
+        const int f = k / width;
+        float v = 0.0f; // rows past the batch read zeros, never uninitialised memory
+        if (r < rows_here)
+            v = f < a.n_numeric
+                    ? a.numeric[static_cast<std::size_t>(first_row + r) * a.n_numeric + f]
+                    : __int_as_float(
+                          a.codes[static_cast<std::size_t>(first_row + r) * a.n_categorical + (f - a.n_numeric)]);
+        tile[f * width + r] = v;
+    }
+    __syncthreads();
+    const int first = a.first_tree + static_cast<int>(blockIdx.y) * a.trees_per_block;
+    const int last = min(a.last_tree, first + a.trees_per_block);
+    const bool single_block = gridDim.y == 1;
+    float sum[Samples][Chunk];
+#pragma unroll
+    for (int s = 0; s < Samples; ++s) {
+        const int i = first_row + lane + s * k_predict_tile;
+        const float* out = a.predictions + static_cast<std::size_t>(i) * a.n_outputs + a.first_output;
+#pragma unroll
+        for (int d = 0; d < Chunk; ++d) sum[s][d] = single_block && i < a.rows ? out[d] : 0.0f;
+    }
+    int begin = first < last ? __ldg(a.structure_begin + first) : 0;
+    for (int t = first; t < last; ++t) {
+        const int end = __ldg(a.structure_begin + t + 1);
+        const int depth = end - begin;
+        int leaf[Samples];
+#pragma unroll
+        for (int s = 0; s < Samples; ++s) leaf[s] = 0;
+#pragma unroll 8
+        for (int l = 0; l < depth; ++l) {
+            const device_condition c = a.conditions[begin + l];
+            const float* column = tile + c.feature * width + lane;
+            if (Categorical && c.feature >= a.n_numeric) {
+#pragma unroll
+                for (int s = 0; s < Samples; ++s)
+                    leaf[s] = (leaf[s] << 1) |
+                              (__float_as_int(column[s * k_predict_tile]) == __float_as_int(c.value) ? 1 : 0);
+            } else {
+#pragma unroll
+                for (int s = 0; s < Samples; ++s)
+                    leaf[s] = (leaf[s] << 1) | (column[s * k_predict_tile] > c.value ? 1 : 0);
+            }
+        }
+        begin = end;
+        const float* values = a.leaves + __ldg(a.leaf_begin + t) + a.first_output;
+#pragma unroll
+        for (int s = 0; s < Samples; ++s)
+#pragma unroll
+            for (int d = 0; d < Chunk; ++d) sum[s][d] += __ldg(values + leaf[s] * a.n_outputs + d);
+    }
+#pragma unroll
+    for (int s = 0; s < Samples; ++s) {
+        const int i = first_row + lane + s * k_predict_tile;
+        if (i >= a.rows) continue;
+        if (single_block) {
+            float* out = a.predictions + static_cast<std::size_t>(i) * a.n_outputs + a.first_output;
+#pragma unroll
+            for (int d = 0; d < Chunk; ++d) out[d] = sum[s][d];
+        } else {
+            float* partial = a.partials + (static_cast<std::size_t>(blockIdx.y) * a.rows + i) * Chunk;
+#pragma unroll
+            for (int d = 0; d < Chunk; ++d) partial[d] = sum[s][d];
+        }
+    }
+}
+
+/// predictions[i][first_output + d] += partials of every tree block, in tree-block order.
+template <int Chunk>
+__global__ void add_partials_kernel(const float* partials, int n_blocks, int rows, int n_outputs, int first_output,
+                                    float* predictions) {
+    const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
+    if (i >= rows) return;
+    float* out = predictions + static_cast<std::size_t>(i) * n_outputs + first_output;
+#pragma unroll
+    for (int d = 0; d < Chunk; ++d) {
+        float value = out[d];
+        for (int b = 0; b < n_blocks; ++b) value += partials[(static_cast<std::size_t>(b) * rows + i) * Chunk + d];
+        out[d] = value;
+    }
+}
+
+/// Samples per thread of the oblivious kernel.
+constexpr int k_oblivious_samples = 2;
+
+template <int Chunk, bool Greedy>
+void launch_predict(const predict_args& args, dim3 grid, bool shared, std::size_t tile_bytes, cudaStream_t stream) {
+    if (!Greedy && tile_bytes * k_oblivious_samples <= k_max_tile_bytes) {
+        const dim3 wide(blocks_for(args.rows, k_predict_tile * k_oblivious_samples), grid.y);
+        if (args.n_categorical > 0)
+            GBRL_CUDA_LAUNCH((predict_oblivious_kernel<Chunk, true, k_oblivious_samples>), wide, k_predict_shape,
+                             tile_bytes * k_oblivious_samples, stream, args);
+        else
+            GBRL_CUDA_LAUNCH((predict_oblivious_kernel<Chunk, false, k_oblivious_samples>), wide, k_predict_shape,
+                             tile_bytes * k_oblivious_samples, stream, args);
+    } else if (shared)
+        GBRL_CUDA_LAUNCH((predict_kernel<Chunk, Greedy, true>), grid, k_predict_shape, tile_bytes, stream, args);
+    else
+        GBRL_CUDA_LAUNCH((predict_kernel<Chunk, Greedy, false>), grid, k_predict_shape, 0, stream, args);
+    if (grid.y > 1) // the same tree blocks in either kernel
+        GBRL_CUDA_LAUNCH(add_partials_kernel<Chunk>, dim3(blocks_for(args.rows, k_reduce_shape.threads)),
+                         k_reduce_shape, 0, stream, args.partials, static_cast<int>(grid.y), args.rows, args.n_outputs,
+                         args.first_output, args.predictions);
+}
+
+int multiprocessors() {
+    static const int count = [] {
+        int device = 0;
+        GBRL_CUDA_CHECK(cudaGetDevice(&device));
+        int n = 0;
+        GBRL_CUDA_CHECK(cudaDeviceGetAttribute(&n, cudaDevAttrMultiProcessorCount, device));
+        return n;
+    }();
+    return count;
+}
+
+std::int32_t narrow(index_t value, const char* what) {
+    detail::require<value_error>(value >= 0 && value < (index_t{1} << 31), "gbrl::cuda: ", what, " (", value,
+                                 ") does not fit the device layout's 32-bit offsets");
+    return static_cast<std::int32_t>(value);
+}
+
+void reset_if_stale(device_forest& mirror, index_t n_trees, bool greedy, index_t n_outputs, index_t n_numeric) {
+    if (mirror.n_trees > n_trees || mirror.greedy != greedy || mirror.n_outputs != n_outputs ||
+        mirror.n_numeric != n_numeric || mirror.n_trees == 0) {
+        mirror.n_trees = 0;
+        mirror.n_structure = 0;
+        mirror.n_leaves = 0;
+        mirror.greedy = greedy;
+        mirror.n_outputs = n_outputs;
+        mirror.n_numeric = n_numeric;
+        const std::int32_t zero = 0;
+        mirror.structure_begin.reserve(64);
+        mirror.leaf_begin.reserve(64);
+        GBRL_CUDA_CHECK(cudaMemcpy(mirror.structure_begin.data(), &zero, sizeof zero, cudaMemcpyHostToDevice));
+        GBRL_CUDA_CHECK(cudaMemcpy(mirror.leaf_begin.data(), &zero, sizeof zero, cudaMemcpyHostToDevice));
+    }
+}
+
+/// Appends the offsets and leaf values of trees [mirror.n_trees, n) to the mirror.
+void append_offsets_and_leaves(device_forest& mirror, const std::vector<index_t>& structure_begin,
+                               const std::vector<index_t>& leaf_begin, const std::vector<float>& leaf_values,
+                               index_t n) {
+    const auto m = static_cast<std::size_t>(mirror.n_trees);
+    const auto count = static_cast<std::size_t>(n) - m;
+    std::vector<std::int32_t> offsets(count);
+    for (std::size_t k = 0; k < count; ++k) offsets[k] = narrow(structure_begin[m + 1 + k], "a structure offset");
+    mirror.structure_begin.reserve(m + 1 + count, true, m + 1);
+    GBRL_CUDA_CHECK(cudaMemcpy(mirror.structure_begin.data() + m + 1, offsets.data(), count * sizeof(std::int32_t),
+                               cudaMemcpyHostToDevice));
+    for (std::size_t k = 0; k < count; ++k) offsets[k] = narrow(leaf_begin[m + 1 + k], "a leaf offset");
+    mirror.leaf_begin.reserve(m + 1 + count, true, m + 1);
+    GBRL_CUDA_CHECK(cudaMemcpy(mirror.leaf_begin.data() + m + 1, offsets.data(), count * sizeof(std::int32_t),
+                               cudaMemcpyHostToDevice));
+    const auto leaves_from = static_cast<std::size_t>(leaf_begin[m]);
+    const auto leaves_to = static_cast<std::size_t>(leaf_begin[static_cast<std::size_t>(n)]);
+    mirror.leaves.reserve(leaves_to, true, mirror.n_leaves);
+    GBRL_CUDA_CHECK(cudaMemcpy(mirror.leaves.data() + leaves_from, leaf_values.data() + leaves_from,
+                               (leaves_to - leaves_from) * sizeof(float), cudaMemcpyHostToDevice));
+    mirror.n_leaves = leaves_to;
+    mirror.n_trees = n;
+}
+
+void sync(device_forest& mirror, const oblivious_forest& forest) {
+    reset_if_stale(mirror, forest.n_trees(), false, forest.n_outputs(), forest.n_numeric());
+    const index_t n = forest.n_trees();
+    if (mirror.n_trees == n) return;
+    const auto& begin = forest.level_begin();
+    const auto from = static_cast<std::size_t>(begin[static_cast<std::size_t>(mirror.n_trees)]);
+    const auto to = static_cast<std::size_t>(begin[static_cast<std::size_t>(n)]);
+    std::vector<device_condition> conditions(to - from);
+    for (std::size_t k = from; k < to; ++k) {
+        const split_condition& c = forest.conditions()[k];
+        float value = c.threshold;
+        if (c.feature >= forest.n_numeric()) std::memcpy(&value, &c.category, sizeof value);
+        conditions[k - from] = {c.feature, value};
+    }
+    mirror.conditions.reserve(to, true, mirror.n_structure);
+    GBRL_CUDA_CHECK(cudaMemcpy(mirror.conditions.data() + from, conditions.data(),
+                               conditions.size() * sizeof(device_condition), cudaMemcpyHostToDevice));
+    mirror.n_structure = to;
+    append_offsets_and_leaves(mirror, begin, forest.leaf_begin(), forest.leaf_values(), n);
+}
+
+void sync(device_forest& mirror, const greedy_forest& forest) {
+    reset_if_stale(mirror, forest.n_trees(), true, forest.n_outputs(), forest.n_numeric());
+    const index_t n = forest.n_trees();
+    if (mirror.n_trees == n) return;
+    const auto& begin = forest.node_begin();
+    const auto from = static_cast<std::size_t>(begin[static_cast<std::size_t>(mirror.n_trees)]);
+    const auto to = static_cast<std::size_t>(begin[static_cast<std::size_t>(n)]);
+    std::vector<device_node> nodes(to - from);
+    for (std::size_t k = from; k < to; ++k) {
+        const greedy_node& node = forest.nodes()[k];
+        if (node.is_leaf()) {
+            nodes[k - from] = {-1 - node.leaf, 0, 0.0f};
+        } else {
+            float value = node.condition.threshold;
+            if (node.condition.feature >= forest.n_numeric())
+                std::memcpy(&value, &node.condition.category, sizeof value);
+            nodes[k - from] = {node.condition.feature, node.left, value};
+        }
+    }
+    mirror.nodes.reserve(to, true, mirror.n_structure);
+    GBRL_CUDA_CHECK(cudaMemcpy(mirror.nodes.data() + from, nodes.data(), nodes.size() * sizeof(device_node),
+                               cudaMemcpyHostToDevice));
+    mirror.n_structure = to;
+    append_offsets_and_leaves(mirror, begin, forest.leaf_begin(), forest.leaf_values(), n);
+}
+
+/// Copies a host matrix (rows x cols, row stride in elements) to a dense device matrix.
+template <class T>
+void upload_rows(T* device, const T* host, index_t rows, index_t cols, index_t stride, cudaStream_t stream) {
+    if (rows == 0 || cols == 0) return;
+    if (stride == cols || rows == 1)
+        GBRL_CUDA_CHECK(cudaMemcpyAsync(device, host, static_cast<std::size_t>(rows * cols) * sizeof(T),
+                                        cudaMemcpyHostToDevice, stream));
+    else
+        GBRL_CUDA_CHECK(cudaMemcpy2DAsync(device, static_cast<std::size_t>(cols) * sizeof(T), host,
+                                          static_cast<std::size_t>(stride) * sizeof(T),
+                                          static_cast<std::size_t>(cols) * sizeof(T), static_cast<std::size_t>(rows),
+                                          cudaMemcpyHostToDevice, stream));
+}
+
+template <class Forest>
+void predict_on_device(context_impl& c, const Forest& forest, const feature_view& features, index_t first, index_t last,
+                       float* predictions) {
+    constexpr bool greedy = std::is_same_v<Forest, greedy_forest>;
+    detail::require<value_error>(first >= 0 && first <= last && last <= forest.n_trees(), "gbrl::cuda: tree range [",
+                                 first, ", ", last, ") is not inside the ", forest.n_trees(), " trees");
+    if (first == last || features.rows() == 0) return;
+    sync(c.forest, forest);
+    const index_t rows = features.rows();
+    const index_t n_numeric = features.n_numeric();
+    const index_t n_categorical = features.n_categorical();
+    const index_t n_outputs = forest.n_outputs();
+    narrow(rows * std::max<index_t>({n_numeric, n_categorical, n_outputs}), "the batch size");
+    c.features.reserve(static_cast<std::size_t>(rows * n_numeric));
+    c.codes.reserve(static_cast<std::size_t>(rows * n_categorical));
+    c.predictions.reserve(static_cast<std::size_t>(rows * n_outputs));
+    if (n_numeric > 0)
+        upload_rows(c.features.data(), features.numeric_row(0), rows, n_numeric,
+                    rows > 1 ? features.numeric_row(1) - features.numeric_row(0) : n_numeric, c.stream);
+    if (n_categorical > 0)
+        upload_rows(c.codes.data(), features.code_row(0), rows, n_categorical,
+                    rows > 1 ? features.code_row(1) - features.code_row(0) : n_categorical, c.stream);
+    GBRL_CUDA_CHECK(cudaMemcpyAsync(c.predictions.data(), predictions,
+                                    static_cast<std::size_t>(rows * n_outputs) * sizeof(float), cudaMemcpyHostToDevice,
+                                    c.stream));
+
+    const index_t n_trees = last - first;
+    const index_t tiles = (rows + k_predict_tile - 1) / k_predict_tile;
+    const index_t target_blocks = index_t{multiprocessors()} * 16;
+    index_t tree_blocks = std::max<index_t>(1, (target_blocks + tiles - 1) / tiles);
+    tree_blocks = std::min(tree_blocks, std::max<index_t>(1, n_trees / 64)); // at least 64 trees per block
+    tree_blocks = std::min<index_t>(tree_blocks, 65535);
+    const index_t trees_per_block = (n_trees + tree_blocks - 1) / tree_blocks;
+    tree_blocks = (n_trees + trees_per_block - 1) / trees_per_block;
+    const std::size_t tile_bytes = static_cast<std::size_t>(n_numeric + n_categorical) * k_predict_tile * sizeof(float);
+    const bool shared = tile_bytes <= k_max_tile_bytes;
+    if (tree_blocks > 1) c.partials.reserve(static_cast<std::size_t>(tree_blocks * rows * k_max_output_chunk));
+
+    predict_args args{};
+    args.numeric = c.features.data();
+    args.codes = c.codes.data();
+    args.rows = static_cast<std::int32_t>(rows);
+    args.n_numeric = static_cast<std::int32_t>(n_numeric);
+    args.n_categorical = static_cast<std::int32_t>(n_categorical);
+    args.conditions = c.forest.conditions.data();
+    args.nodes = c.forest.nodes.data();
+    args.leaves = c.forest.leaves.data();
+    args.structure_begin = c.forest.structure_begin.data();
+    args.leaf_begin = c.forest.leaf_begin.data();
+    args.first_tree = narrow(first, "a tree index");
+    args.last_tree = narrow(last, "a tree index");
+    args.trees_per_block = static_cast<std::int32_t>(trees_per_block);
+    args.n_outputs = static_cast<std::int32_t>(n_outputs);
+    args.predictions = c.predictions.data();
+    args.partials = c.partials.data();
+    const dim3 grid(static_cast<unsigned>(tiles), static_cast<unsigned>(tree_blocks));
+    GBRL_CUDA_CHECK(cudaEventRecord(c.events[0], c.stream));
+    for (index_t d0 = 0; d0 < n_outputs; d0 += k_max_output_chunk) {
+        args.first_output = static_cast<std::int32_t>(d0);
+        switch (std::min<index_t>(k_max_output_chunk, n_outputs - d0)) {
+        case 1:
+            launch_predict<1, greedy>(args, grid, shared, tile_bytes, c.stream);
+            break;
+        case 2:
+            launch_predict<2, greedy>(args, grid, shared, tile_bytes, c.stream);
+            break;
+        case 3:
+            launch_predict<3, greedy>(args, grid, shared, tile_bytes, c.stream);
+            break;
+        default:
+            launch_predict<4, greedy>(args, grid, shared, tile_bytes, c.stream);
+            break;
+        }
+    }
+    GBRL_CUDA_CHECK(cudaEventRecord(c.events[1], c.stream));
+    GBRL_CUDA_CHECK(cudaMemcpyAsync(predictions, c.predictions.data(),
+                                    static_cast<std::size_t>(rows * n_outputs) * sizeof(float), cudaMemcpyDeviceToHost,
+                                    c.stream));
+    GBRL_CUDA_CHECK(cudaStreamSynchronize(c.stream));
+    GBRL_CUDA_CHECK(cudaEventElapsedTime(&c.predict_kernel_ms, c.events[0], c.events[1]));
+}
+
+thread_local context* bound_context = nullptr;
+
+} // namespace
+
+context_impl::context_impl() {
+    GBRL_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
+    for (cudaEvent_t& event : events) GBRL_CUDA_CHECK(cudaEventCreate(&event));
+}
+context_impl::~context_impl() {
+    for (cudaEvent_t event : events)
+        if (event != nullptr) cudaEventDestroy(event);
+    if (stream != nullptr) cudaStreamDestroy(stream);
+}
+
+// A context allocates nothing on the device until first used, so ensembles of the cuda backend can
+// be made (and loaded) on machines without a GPU; the first device call then throws cuda_error.
+context::context() = default;
+context::~context() = default;
+context::context(const context&) {}
+context& context::operator=(const context& other) {
+    if (this != &other) impl_.reset();
+    return *this;
+}
+context::context(context&&) noexcept = default;
+context& context::operator=(context&&) noexcept = default;
+
+void context::predict(const oblivious_forest& forest, const feature_view& features, index_t first, index_t last,
+                      float* predictions) {
+    predict_on_device(ensure_impl(impl_), forest, features, first, last, predictions);
+}
+void context::predict(const greedy_forest& forest, const feature_view& features, index_t first, index_t last,
+                      float* predictions) {
+    predict_on_device(ensure_impl(impl_), forest, features, first, last, predictions);
+}
+
+std::size_t context::tree_bytes() const { return impl_ ? impl_->forest.bytes() : 0; }
+index_t context::mirrored_trees() const { return impl_ ? impl_->forest.n_trees : 0; }
+growth_timing context::last_growth_timing() const { return impl_ ? impl_->timing : growth_timing{}; }
+double context::last_predict_kernel_ms() const { return impl_ ? impl_->predict_kernel_ms : 0.0; }
+
+context& thread_context() {
+    thread_local context instance;
+    return instance;
+}
+
+context* exchange_bound_context(context* bound) noexcept {
+    context* previous = bound_context;
+    bound_context = bound;
+    return previous;
+}
+
+void bound_build_histogram(const binned_matrix& binned, const row_matrix& split_gradients,
+                           std::span<const std::int32_t> samples, histogram& out) {
+    (bound_context != nullptr ? *bound_context : thread_context())
+        .build_histogram(binned, split_gradients, samples, out);
+}
+
+bool device_available() noexcept {
+    int count = 0;
+    return cudaGetDeviceCount(&count) == cudaSuccess && count > 0;
+}
+
+std::string device_description() {
+    int count = 0;
+    const cudaError_t status = cudaGetDeviceCount(&count);
+    if (status != cudaSuccess)
+        return detail::concat("no usable CUDA device (cudaGetDeviceCount: ", cudaGetErrorName(status), ", ",
+                              cudaGetErrorString(status), ")");
+    if (count == 0) return "no CUDA device";
+    int device = 0;
+    cudaDeviceProp properties{};
+    check(cudaGetDevice(&device), "cudaGetDevice");
+    check(cudaGetDeviceProperties(&properties, device), "cudaGetDeviceProperties");
+    return detail::concat(properties.name, " (compute capability ", properties.major, ".", properties.minor, ", ",
+                          properties.multiProcessorCount, " multiprocessors, ",
+                          properties.totalGlobalMem / (1024 * 1024), " MiB)");
+}
+
+} // namespace gbrl::cuda_detail
