@@ -142,24 +142,26 @@ GBRL_TARGET_AVX512 inline void packed_leaf_indices(const packed_trees& packed, i
                                                 leaf[g], bit);
         }
     } else {
-        // Bit n of a lane's word: the sample goes right at heap node n.
+        // Nodes are numbered from 1 as in a 1-based heap (children of p: 2p and 2p + 1); bit p of a
+        // lane's word says the sample goes right at node p. The walk is then p = 2p | bit p, three
+        // operations a level (shift of the word, shift of p, and-or), and the leaf is p - 2^depth.
         const __m512i one = _mm512_set1_epi32(1);
         const int n_inner = (1 << depth) - 1;
         __m512i word[Groups] = {};
         for (int n = 0; n < n_inner; ++n) {
             if (conditions[n].feature == k_no_condition) continue;
-            const __m512i bit = _mm512_set1_epi32(static_cast<std::int32_t>(1u << n));
+            const __m512i bit = _mm512_set1_epi32(static_cast<std::int32_t>(1u << (n + 1)));
             for (int g = 0; g < Groups; ++g)
                 word[g] =
                     _mm512_mask_or_epi32(word[g], goes_right16(conditions[n], block, n_numeric, 16 * g), word[g], bit);
         }
+        constexpr int k_a_or_b_and_c = 0xF8; // ternary logic: a | (b & c)
         for (int g = 0; g < Groups; ++g) {
-            __m512i node = _mm512_setzero_si512();
-            for (int level = 0; level < depth; ++level) {
-                const __m512i right = _mm512_and_si512(_mm512_srlv_epi32(word[g], node), one);
-                node = _mm512_add_epi32(_mm512_add_epi32(node, node), _mm512_add_epi32(one, right));
-            }
-            leaf[g] = _mm512_sub_epi32(node, _mm512_set1_epi32(n_inner));
+            __m512i node = one;
+            for (int level = 0; level < depth; ++level)
+                node = _mm512_ternarylogic_epi32(_mm512_slli_epi32(node, 1), _mm512_srlv_epi32(word[g], node), one,
+                                                 k_a_or_b_and_c);
+            leaf[g] = _mm512_sub_epi32(node, _mm512_set1_epi32(n_inner + 1));
         }
     }
 }
