@@ -46,8 +46,8 @@ inline void run_read_bandwidth_case(session& s, const std::string& name, std::si
 inline void run_histogram_root_case(session& s, int outputs) {
     constexpr index_t rows = 131072;
     constexpr index_t features = 64;
-    const std::string name =
-        "limits/histogram_root/N" + std::to_string(rows) + "/F" + std::to_string(features) + "/D" + std::to_string(outputs);
+    const std::string name = "limits/histogram_root/N" + std::to_string(rows) + "/F" + std::to_string(features) + "/D" +
+                             std::to_string(outputs);
     if (!s.selected(name)) return;
     if (s.listing()) return s.list(name);
     struct state {
@@ -61,7 +61,8 @@ inline void run_histogram_root_case(session& s, int outputs) {
     rng random(20240605);
     shared->numeric = gaussian_matrix(rows, features, random);
     shared->gradients = gaussian_matrix(rows, outputs, random);
-    shared->binned = bin_batch<quantile>(feature_view::of(shared->numeric), shared->gradients.data(), outputs, 256, 0, 1);
+    shared->binned =
+        bin_batch<quantile>(feature_view::of(shared->numeric), shared->gradients.data(), outputs, 256, 0, 1);
     shared->samples.resize(static_cast<std::size_t>(rows));
     std::iota(shared->samples.begin(), shared->samples.end(), 0);
     shared->hist.reset(shared->binned.total_bins(), outputs);
