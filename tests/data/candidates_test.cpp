@@ -2,10 +2,12 @@
 // plain recomputations.
 
 #include <catch2/catch.hpp>
+#include <gbrl/backend/cpu.hpp>
 #include <gbrl/core/rng.hpp>
 #include <gbrl/data/binned_matrix.hpp>
 #include <gbrl/data/quantile.hpp>
 #include <gbrl/data/uniform.hpp>
+#include <gbrl/split/histogram.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -261,5 +263,36 @@ TEST_CASE("categorical candidates keep every pair present, or the largest mean s
             }
         }
         CHECK(kept == std::min(max_candidates, n_pairs));
+    }
+}
+
+TEST_CASE("bin_numeric alone gives a complete matrix whose categorical features have no candidates yet") {
+    gbrl::rng random(41);
+    const gbrl::index_t rows = 300;
+    gbrl::row_matrix numeric(rows, 3);
+    gbrl::code_matrix codes(rows, 2);
+    gbrl::row_matrix gradients(rows, 2);
+    for (gbrl::index_t i = 0; i < rows; ++i) {
+        for (int f = 0; f < 3; ++f) numeric(i, f) = static_cast<float>(random.uniform());
+        for (int c = 0; c < 2; ++c) codes(i, c) = static_cast<std::int32_t>(random.below(4));
+        for (int d = 0; d < 2; ++d) gradients(i, d) = static_cast<float>(random.uniform() - 0.5);
+    }
+    const gbrl::feature_view features = gbrl::feature_view::of(numeric, codes);
+    const gbrl::binned_matrix binned = gbrl::bin_numeric<gbrl::quantile>(features, 16, 1);
+    REQUIRE(binned.bin_offset.size() == 6);
+    for (gbrl::index_t f = 0; f < 3; ++f)
+        CHECK(binned.n_bins(f) ==
+              static_cast<gbrl::index_t>(binned.thresholds[static_cast<std::size_t>(f)].size()) + 1);
+    CHECK(binned.n_bins(3) == 1);
+    CHECK(binned.n_bins(4) == 1);
+    // Usable as it is: every feature's bins hold every sample.
+    std::vector<std::int32_t> samples(static_cast<std::size_t>(rows));
+    for (std::size_t i = 0; i < samples.size(); ++i) samples[i] = static_cast<std::int32_t>(i);
+    gbrl::histogram hist(binned.total_bins(), 2);
+    gbrl::cpu::build_histogram(binned, gradients, samples, hist, 1);
+    for (gbrl::index_t f = 0; f < binned.n_features(); ++f) {
+        std::vector<double> total(3);
+        gbrl::feature_total(hist, binned, f, total.data());
+        CHECK(total[0] == static_cast<double>(rows));
     }
 }

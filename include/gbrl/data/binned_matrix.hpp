@@ -173,11 +173,26 @@ void bin_numeric_column(const feature_view& features, index_t f, std::span<const
             thresholds.begin());
 }
 
+/// Every feature's first histogram row: a numeric feature has its thresholds + 1 bins, a
+/// categorical one its candidates + 1 (bin 0: not a candidate).
+inline void set_bin_offsets(binned_matrix& binned) {
+    const index_t n_features = binned.n_features();
+    binned.bin_offset.assign(static_cast<std::size_t>(n_features + 1), 0);
+    for (index_t f = 0; f < n_features; ++f) {
+        const index_t bins =
+            f < binned.n_numeric
+                ? static_cast<index_t>(binned.thresholds[static_cast<std::size_t>(f)].size()) + 1
+                : static_cast<index_t>(binned.categories[static_cast<std::size_t>(f - binned.n_numeric)].size()) + 1;
+        binned.bin_offset[static_cast<std::size_t>(f + 1)] = binned.bin_offset[static_cast<std::size_t>(f)] + bins;
+    }
+}
+
 } // namespace detail
 
 /// The numeric half of binning: thresholds from Generator over each numeric column of this batch
 /// (at most n_bins) and the numeric bins. It depends on the observations only, so steps on the same
-/// batch may share it (see bin_categorical). The categorical columns are left for bin_categorical.
+/// batch may share it (see bin_categorical). The categorical columns are left for bin_categorical;
+/// until then they have no candidates.
 ///
 /// Columns go in groups (one pass over the rows turns a group into integer keys), the groups spread
 /// over threads; each column's result depends on that column only, so it is the same for any thread
@@ -193,7 +208,13 @@ binned_matrix bin_numeric(const feature_view& features, int n_bins, int n_thread
     const index_t n_numeric = binned.n_numeric;
     binned.bins.resize(static_cast<std::size_t>(rows * binned.n_features()));
     binned.thresholds.resize(static_cast<std::size_t>(n_numeric));
-    if (n_numeric == 0) return binned;
+    // Until bin_categorical, categorical features have no candidates (every bin 0), so the matrix
+    // is complete, with offsets, already.
+    binned.categories.resize(static_cast<std::size_t>(binned.n_categorical));
+    if (n_numeric == 0) {
+        detail::set_bin_offsets(binned);
+        return binned;
+    }
     constexpr index_t k_max_group = 16;
     const index_t threads = std::max(1, resolve_threads(n_threads));
     // At most 16 columns: a cache line of a row, read once for the group.
@@ -213,6 +234,7 @@ binned_matrix bin_numeric(const feature_view& features, int n_bins, int n_thread
                                                   binned.bins.data() + f * rows);
         }
     });
+    detail::set_bin_offsets(binned);
     return binned;
 }
 
@@ -232,15 +254,7 @@ inline void bin_categorical(binned_matrix& binned, const feature_view& features,
             out[i] = is_candidate ? static_cast<std::uint16_t>(found - codes.begin() + 1) : 0;
         }
     }
-    const index_t n_features = binned.n_features();
-    binned.bin_offset.assign(static_cast<std::size_t>(n_features + 1), 0);
-    for (index_t f = 0; f < n_features; ++f) {
-        const index_t bins =
-            f < binned.n_numeric
-                ? static_cast<index_t>(binned.thresholds[static_cast<std::size_t>(f)].size()) + 1
-                : static_cast<index_t>(binned.categories[static_cast<std::size_t>(f - binned.n_numeric)].size()) + 1;
-        binned.bin_offset[static_cast<std::size_t>(f + 1)] = binned.bin_offset[static_cast<std::size_t>(f)] + bins;
-    }
+    detail::set_bin_offsets(binned);
 }
 
 /// Bins a batch: bin_numeric then bin_categorical.
