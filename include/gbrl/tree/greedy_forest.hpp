@@ -44,13 +44,25 @@ class greedy_forest {
     /// The same trees in the vectorised predictor's layout.
     [[nodiscard]] const packed_trees& packed() const { return packed_; }
 
-    /// Appends a tree whose leaf values are already the final contributions.
+    /// Appends a tree whose leaf values are already the final contributions; all or nothing if an
+    /// allocation throws.
     void append(const greedy_tree& tree) {
-        packed_.append_greedy(std::span(tree.nodes), std::span(tree.leaf_values), n_outputs_);
-        nodes_.insert(nodes_.end(), tree.nodes.begin(), tree.nodes.end());
-        leaf_values_.insert(leaf_values_.end(), tree.leaf_values.begin(), tree.leaf_values.end());
-        node_begin_.push_back(static_cast<index_t>(nodes_.size()));
-        leaf_begin_.push_back(static_cast<index_t>(leaf_values_.size()));
+        const std::size_t trees = node_begin_.size();
+        const std::size_t nodes = nodes_.size();
+        const std::size_t values = leaf_values_.size();
+        try {
+            nodes_.insert(nodes_.end(), tree.nodes.begin(), tree.nodes.end());
+            leaf_values_.insert(leaf_values_.end(), tree.leaf_values.begin(), tree.leaf_values.end());
+            node_begin_.push_back(static_cast<index_t>(nodes_.size()));
+            leaf_begin_.push_back(static_cast<index_t>(leaf_values_.size()));
+            packed_.append_greedy(std::span(tree.nodes), std::span(tree.leaf_values), n_outputs_);
+        } catch (...) {
+            detail::shrink_to(nodes_, nodes);
+            detail::shrink_to(leaf_values_, values);
+            detail::shrink_to(node_begin_, trees);
+            detail::shrink_to(leaf_begin_, trees);
+            throw;
+        }
     }
 
     /// The tree's leaf values (n_outputs floats) for one sample.

@@ -39,12 +39,24 @@ class oblivious_forest {
     /// The same trees in the vectorised predictor's layout.
     [[nodiscard]] const packed_trees& packed() const { return packed_; }
 
+    /// Appends a tree; all or nothing if an allocation throws.
     void append(const oblivious_tree& tree) {
-        packed_.append_oblivious(tree.levels, tree.leaf_values, n_outputs_);
-        conditions_.insert(conditions_.end(), tree.levels.begin(), tree.levels.end());
-        leaf_values_.insert(leaf_values_.end(), tree.leaf_values.begin(), tree.leaf_values.end());
-        level_begin_.push_back(static_cast<index_t>(conditions_.size()));
-        leaf_begin_.push_back(static_cast<index_t>(leaf_values_.size()));
+        const std::size_t trees = level_begin_.size();
+        const std::size_t conditions = conditions_.size();
+        const std::size_t values = leaf_values_.size();
+        try {
+            conditions_.insert(conditions_.end(), tree.levels.begin(), tree.levels.end());
+            leaf_values_.insert(leaf_values_.end(), tree.leaf_values.begin(), tree.leaf_values.end());
+            level_begin_.push_back(static_cast<index_t>(conditions_.size()));
+            leaf_begin_.push_back(static_cast<index_t>(leaf_values_.size()));
+            packed_.append_oblivious(tree.levels, tree.leaf_values, n_outputs_);
+        } catch (...) {
+            detail::shrink_to(conditions_, conditions);
+            detail::shrink_to(leaf_values_, values);
+            detail::shrink_to(level_begin_, trees);
+            detail::shrink_to(leaf_begin_, trees);
+            throw;
+        }
     }
 
     [[nodiscard]] const float* leaf(index_t tree, const float* numeric_row, const std::int32_t* code_row) const {

@@ -17,6 +17,15 @@
 
 namespace gbrl {
 
+namespace detail {
+
+/// Drops the elements past `size` (never allocates: rolling back a failed append).
+template <class T> void shrink_to(std::vector<T>& values, std::size_t size) {
+    if (values.size() > size) values.erase(values.begin() + static_cast<std::ptrdiff_t>(size), values.end());
+}
+
+} // namespace detail
+
 /// Deepest tree the packed layout holds: 31 greedy inner nodes fit the bits of a 32-bit word and 32
 /// leaves two 16-float registers.
 inline constexpr int k_packed_max_depth = 5;
@@ -41,29 +50,57 @@ class packed_trees {
         const auto t = static_cast<std::size_t>(tree);
         return leaves_.data() + leaf_begin_[t] + output * leaves_per_output(depth_[t]);
     }
+    /// Leaves stored per output for a packed tree of this depth.
     [[nodiscard]] static std::int64_t leaves_per_output(int depth) {
-        return std::max<std::int64_t>(k_packed_min_leaves, std::int64_t{1} << depth);
+        return std::max<std::int64_t>(k_packed_min_leaves, std::int64_t{1} << std::max(depth, 0));
     }
     [[nodiscard]] std::size_t bytes() const {
         return conditions_.size() * sizeof(split_condition) + leaves_.size() * sizeof(float) +
                depth_.size() * (sizeof(int) + 2 * sizeof(std::int64_t));
     }
 
-    /// An oblivious tree: its level conditions and 2^levels x n_outputs row-major leaf values.
+    /// An oblivious tree: its level conditions and 2^levels x n_outputs row-major leaf values. Every
+    /// append is all or nothing: if an allocation throws, nothing of the tree stays.
     void append_oblivious(std::span<const split_condition> levels, std::span<const float> leaf_values,
                           std::int64_t n_outputs) {
-        const auto depth = static_cast<int>(levels.size());
-        if (!begin_tree(depth)) return;
-        conditions_.insert(conditions_.end(), levels.begin(), levels.end());
-        const std::int64_t n_leaves = std::int64_t{1} << depth;
-        append_leaves(
-            depth, n_outputs, [&](std::int64_t slot) { return slot % n_leaves; }, leaf_values);
+        all_or_nothing([&] {
+            const auto depth = static_cast<int>(levels.size());
+            if (!begin_tree(depth)) return;
+            conditions_.insert(conditions_.end(), levels.begin(), levels.end());
+            const std::int64_t n_leaves = std::int64_t{1} << depth;
+            append_leaves(
+                depth, n_outputs, [&](std::int64_t slot) { return slot % n_leaves; }, leaf_values);
+        });
     }
 
     /// A greedy tree: nodes as greedy_forest stores them (children at left and left + 1, leaves with
     /// dense leaf indices), root first, and n_leaves x n_outputs row-major leaf values.
     template <class Node>
     void append_greedy(std::span<const Node> nodes, std::span<const float> leaf_values, std::int64_t n_outputs) {
+        all_or_nothing([&] { append_greedy_tree(nodes, leaf_values, n_outputs); });
+    }
+
+  private:
+    /// Runs append; if it throws, shrinks every array back to its size before (shrinking never
+    /// allocates) and rethrows.
+    template <class Append> void all_or_nothing(Append&& append) {
+        const std::size_t trees = depth_.size();
+        const std::size_t conditions = conditions_.size();
+        const std::size_t leaves = leaves_.size();
+        try {
+            append();
+        } catch (...) {
+            detail::shrink_to(depth_, trees);
+            detail::shrink_to(condition_begin_, trees);
+            detail::shrink_to(leaf_begin_, trees);
+            detail::shrink_to(conditions_, conditions);
+            detail::shrink_to(leaves_, leaves);
+            throw;
+        }
+    }
+
+    template <class Node>
+    void append_greedy_tree(std::span<const Node> nodes, std::span<const float> leaf_values, std::int64_t n_outputs) {
         const int depth = greedy_depth(nodes, 0);
         if (!begin_tree(depth)) return;
         const std::int64_t n_inner = (std::int64_t{1} << depth) - 1;
@@ -81,7 +118,6 @@ class packed_trees {
             leaf_values);
     }
 
-  private:
     template <class Node> static int greedy_depth(std::span<const Node> nodes, std::int32_t k) {
         const Node& node = nodes[static_cast<std::size_t>(k)];
         if (node.is_leaf()) return 0;
