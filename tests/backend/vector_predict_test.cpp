@@ -118,7 +118,7 @@ template <class Forest> void check_predictors(const Forest& forest, const random
 
 TEST_CASE("vectorised greedy prediction equals the sample-by-sample walk bit for bit") {
     gbrl::rng random(11);
-    for (const int n_outputs : {1, 3, 5})
+    for (const int n_outputs : {1, 3, 4, 5})
         for (const int n_categorical : {0, 2}) {
             const int n_numeric = 6;
             gbrl::greedy_forest forest(n_outputs, n_numeric);
@@ -130,7 +130,7 @@ TEST_CASE("vectorised greedy prediction equals the sample-by-sample walk bit for
 
 TEST_CASE("vectorised oblivious prediction equals the sample-by-sample walk bit for bit") {
     gbrl::rng random(12);
-    for (const int n_outputs : {1, 3, 5})
+    for (const int n_outputs : {1, 3, 4, 5})
         for (const int n_categorical : {0, 2}) {
             const int n_numeric = 6;
             gbrl::oblivious_forest forest(n_outputs, n_numeric);

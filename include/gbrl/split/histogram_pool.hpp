@@ -17,10 +17,11 @@ class pooled_histogram {
     pooled_histogram() = default;
     /// A zeroed histogram of this shape, on storage from the pool where it has some.
     pooled_histogram(index_t total_bins, index_t n_outputs) {
-        std::vector<histogram>& spare = pool();
-        if (!spare.empty()) {
-            hist_ = std::move(spare.back());
-            spare.pop_back();
+        spares& pool = thread_pool();
+        if (!pool.histograms.empty()) {
+            hist_ = std::move(pool.histograms.back());
+            pool.histograms.pop_back();
+            pool.bytes -= bytes_of(hist_);
         }
         hist_.reset(total_bins, n_outputs);
         held_ = true;
@@ -47,18 +48,33 @@ class pooled_histogram {
     const histogram* operator->() const { return &hist_; }
 
   private:
-    /// At most this many spare histograms are kept per thread (a depth-d level holds 2^(d-1) at once).
+    /// At most this many spare histograms are kept per thread (a depth-d level holds 2^(d-1) at once),
     static constexpr std::size_t k_max_spare = 64;
+    /// and at most this many bytes of them: the histograms of a very wide batch are freed instead.
+    static constexpr std::size_t k_max_spare_bytes = std::size_t{256} << 20;
 
-    static std::vector<histogram>& pool() {
-        thread_local std::vector<histogram> spare;
-        return spare;
+    struct spares {
+        std::vector<histogram> histograms;
+        std::size_t bytes = 0;
+        // Reserved up front, so that giving a histogram back (in a destructor) never allocates.
+        spares() { histograms.reserve(k_max_spare); }
+    };
+    static spares& thread_pool() {
+        thread_local spares pool;
+        return pool;
     }
-    void give_back() {
+    static std::size_t bytes_of(const histogram& hist) { return hist.values().size() * sizeof(double); }
+
+    void give_back() noexcept {
         if (!held_) return;
         held_ = false;
-        std::vector<histogram>& spare = pool();
-        if (spare.size() < k_max_spare) spare.push_back(std::move(hist_));
+        spares& pool = thread_pool();
+        const std::size_t bytes = bytes_of(hist_);
+        if (pool.histograms.size() < k_max_spare && pool.bytes + bytes <= k_max_spare_bytes) {
+            pool.histograms.push_back(std::move(hist_)); // within the reserved capacity: no allocation
+            pool.bytes += bytes;
+        }
+        hist_ = histogram();
     }
 
     histogram hist_;

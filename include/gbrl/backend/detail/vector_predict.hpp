@@ -64,7 +64,11 @@ void predict_scalar(const Forest& forest, const feature_view& features, index_t 
 /// True when this process may run the AVX-512 predictor.
 inline bool avx512_predict_available() {
 #if GBRL_HAS_AVX512_PREDICT
-    static const bool available = __builtin_cpu_supports("avx512f");
+    // __builtin_cpu_init first: this may run during static initialisation, before GCC's own.
+    static const bool available = [] {
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx512f") != 0;
+    }();
     return available;
 #else
     return false;
