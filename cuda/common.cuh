@@ -209,4 +209,18 @@ inline context_impl& ensure_impl(std::unique_ptr<context_impl>& impl) {
     return *impl;
 }
 
+/// Copies a host matrix (rows x cols, row stride in elements) to a dense device matrix.
+template <class T>
+void upload_rows(T* device, const T* host, index_t rows, index_t cols, index_t stride, cudaStream_t stream) {
+    if (rows == 0 || cols == 0) return;
+    if (stride == cols || rows == 1)
+        GBRL_CUDA_CHECK(cudaMemcpyAsync(device, host, static_cast<std::size_t>(rows * cols) * sizeof(T),
+                                        cudaMemcpyHostToDevice, stream));
+    else
+        GBRL_CUDA_CHECK(cudaMemcpy2DAsync(device, static_cast<std::size_t>(cols) * sizeof(T), host,
+                                          static_cast<std::size_t>(stride) * sizeof(T),
+                                          static_cast<std::size_t>(cols) * sizeof(T), static_cast<std::size_t>(rows),
+                                          cudaMemcpyHostToDevice, stream));
+}
+
 } // namespace gbrl::cuda_detail

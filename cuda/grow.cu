@@ -512,19 +512,6 @@ int multiprocessor_count() {
     return count;
 }
 
-template <class T>
-void upload(T* device, const T* host, index_t rows, index_t cols, index_t stride, cudaStream_t stream) {
-    if (rows == 0 || cols == 0) return;
-    if (stride == cols || rows == 1)
-        GBRL_CUDA_CHECK(cudaMemcpyAsync(device, host, static_cast<std::size_t>(rows * cols) * sizeof(T),
-                                        cudaMemcpyHostToDevice, stream));
-    else
-        GBRL_CUDA_CHECK(cudaMemcpy2DAsync(device, static_cast<std::size_t>(cols) * sizeof(T), host,
-                                          static_cast<std::size_t>(stride) * sizeof(T),
-                                          static_cast<std::size_t>(cols) * sizeof(T), static_cast<std::size_t>(rows),
-                                          cudaMemcpyHostToDevice, stream));
-}
-
 float elapsed(cudaEvent_t from, cudaEvent_t to) {
     float ms = 0;
     GBRL_CUDA_CHECK(cudaEventElapsedTime(&ms, from, to));
@@ -536,7 +523,7 @@ void upload_and_bin(context_impl& c, const float* numeric, index_t numeric_strid
     growth_scratch& s = c.growth;
     cudaStream_t stream = c.stream;
     s.numeric.reserve(static_cast<std::size_t>(rows) * F);
-    upload(s.numeric.data(), numeric, rows, F, numeric_stride == 0 ? F : numeric_stride, stream);
+    upload_rows(s.numeric.data(), numeric, rows, F, numeric_stride == 0 ? F : numeric_stride, stream);
     GBRL_CUDA_CHECK(cudaEventRecord(c.events[1], stream));
     const std::size_t cells = static_cast<std::size_t>(rows) * F;
     s.columns.reserve(cells);
@@ -594,11 +581,11 @@ oblivious_tree context::grow_oblivious(const oblivious_request& q) {
     // Upload the gradients (cosine: the split gradients are the raw ones) and weights, then the
     // observations, which are binned.
     s.raw_gradients.reserve(static_cast<std::size_t>(rows) * D);
-    upload(s.raw_gradients.data(), q.raw_gradients, rows, D, q.raw_stride == 0 ? D : q.raw_stride, stream);
+    upload_rows(s.raw_gradients.data(), q.raw_gradients, rows, D, q.raw_stride == 0 ? D : q.raw_stride, stream);
     const float* split = s.raw_gradients.data();
     if (!cosine) {
         s.split_gradients.reserve(static_cast<std::size_t>(rows) * D);
-        upload(s.split_gradients.data(), q.split_gradients, rows, D, D, stream);
+        upload_rows(s.split_gradients.data(), q.split_gradients, rows, D, D, stream);
         split = s.split_gradients.data();
     }
     s.weights.reserve(static_cast<std::size_t>(F));

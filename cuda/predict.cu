@@ -341,20 +341,6 @@ void sync(device_forest& mirror, const greedy_forest& forest) {
     append_offsets_and_leaves(mirror, begin, forest.leaf_begin(), forest.leaf_values(), n);
 }
 
-/// Copies a host matrix (rows x cols, row stride in elements) to a dense device matrix.
-template <class T>
-void upload_rows(T* device, const T* host, index_t rows, index_t cols, index_t stride, cudaStream_t stream) {
-    if (rows == 0 || cols == 0) return;
-    if (stride == cols || rows == 1)
-        GBRL_CUDA_CHECK(cudaMemcpyAsync(device, host, static_cast<std::size_t>(rows * cols) * sizeof(T),
-                                        cudaMemcpyHostToDevice, stream));
-    else
-        GBRL_CUDA_CHECK(cudaMemcpy2DAsync(device, static_cast<std::size_t>(cols) * sizeof(T), host,
-                                          static_cast<std::size_t>(stride) * sizeof(T),
-                                          static_cast<std::size_t>(cols) * sizeof(T), static_cast<std::size_t>(rows),
-                                          cudaMemcpyHostToDevice, stream));
-}
-
 template <class Forest>
 void predict_on_device(context_impl& c, const Forest& forest, const feature_view& features, index_t first, index_t last,
                        float* predictions) {
