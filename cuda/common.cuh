@@ -209,6 +209,25 @@ inline context_impl& ensure_impl(std::unique_ptr<context_impl>& impl) {
     return *impl;
 }
 
+/// Streaming multiprocessors of the current device (asked once).
+inline int multiprocessor_count() {
+    static const int count = [] {
+        int device = 0;
+        GBRL_CUDA_CHECK(cudaGetDevice(&device));
+        int n = 0;
+        GBRL_CUDA_CHECK(cudaDeviceGetAttribute(&n, cudaDevAttrMultiProcessorCount, device));
+        return n;
+    }();
+    return count;
+}
+
+/// value as the device layout's 32-bit index, or a value_error naming what it is.
+inline std::int32_t to_int32(index_t value, const char* what) {
+    detail::require<value_error>(value >= 0 && value < (index_t{1} << 31), "gbrl::cuda: ", what, " (", value,
+                                 ") does not fit the device's 32-bit indices");
+    return static_cast<std::int32_t>(value);
+}
+
 /// Copies a host matrix (rows x cols, row stride in elements) to a dense device matrix.
 template <class T>
 void upload_rows(T* device, const T* host, index_t rows, index_t cols, index_t stride, cudaStream_t stream) {

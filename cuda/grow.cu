@@ -495,23 +495,6 @@ __global__ void sample_histogram_kernel(const std::uint16_t* bins, int rows, con
     }
 }
 
-std::int32_t to_int(index_t value, const char* what) {
-    detail::require<value_error>(value >= 0 && value < (index_t{1} << 31), "gbrl::cuda: ", what, " (", value,
-                                 ") is more than 32-bit indices hold");
-    return static_cast<std::int32_t>(value);
-}
-
-int multiprocessor_count() {
-    static const int count = [] {
-        int device = 0;
-        GBRL_CUDA_CHECK(cudaGetDevice(&device));
-        int n = 0;
-        GBRL_CUDA_CHECK(cudaDeviceGetAttribute(&n, cudaDevAttrMultiProcessorCount, device));
-        return n;
-    }();
-    return count;
-}
-
 float elapsed(cudaEvent_t from, cudaEvent_t to) {
     float ms = 0;
     GBRL_CUDA_CHECK(cudaEventElapsedTime(&ms, from, to));
@@ -566,12 +549,12 @@ bool oblivious_fits_device(index_t n_numeric, index_t n_outputs, const tree_sett
 oblivious_tree context::grow_oblivious(const oblivious_request& q) {
     context_impl& c = ensure_impl(impl_);
     growth_scratch& s = c.growth;
-    const int rows = to_int(q.rows, "rows");
-    const int F = to_int(q.n_numeric, "numeric features");
-    const int D = to_int(q.n_outputs, "outputs");
+    const int rows = to_int32(q.rows, "rows");
+    const int F = to_int32(q.n_numeric, "numeric features");
+    const int D = to_int32(q.n_outputs, "outputs");
     const int n_bins = q.n_bins;
     const int depth = q.max_depth;
-    to_int(q.rows * std::max(F, D), "the batch size");
+    to_int32(q.rows * std::max(F, D), "the batch size");
     detail::require<value_error>(D + 1 <= k_max_stride, "gbrl::cuda: device growth takes at most ", k_max_stride - 1,
                                  " outputs, got ", D);
     const bool cosine = q.criterion == criterion_kind::cosine;
@@ -727,7 +710,7 @@ void context::bind_batch(const binned_matrix& binned, const row_matrix& split_gr
     GBRL_CUDA_CHECK(cudaMemcpyAsync(s.split_gradients.data(), split_gradients.data(), values * sizeof(float),
                                     cudaMemcpyHostToDevice, c.stream));
     std::vector<int> offsets(binned.bin_offset.size());
-    for (std::size_t k = 0; k < offsets.size(); ++k) offsets[k] = to_int(binned.bin_offset[k], "a bin offset");
+    for (std::size_t k = 0; k < offsets.size(); ++k) offsets[k] = to_int32(binned.bin_offset[k], "a bin offset");
     s.n_thresholds.reserve(offsets.size());
     GBRL_CUDA_CHECK(
         cudaMemcpy(s.n_thresholds.data(), offsets.data(), offsets.size() * sizeof(int), cudaMemcpyHostToDevice));
@@ -744,10 +727,10 @@ void context::build_histogram(const binned_matrix& binned, const row_matrix& spl
     const bool was_bound = c.bound == &binned;
     if (!was_bound) bind_batch(binned, split_gradients);
     growth_scratch& s = c.growth;
-    const int n_samples = to_int(static_cast<index_t>(samples.size()), "samples");
-    const int D = to_int(split_gradients.cols(), "outputs");
+    const int n_samples = to_int32(static_cast<index_t>(samples.size()), "samples");
+    const int D = to_int32(split_gradients.cols(), "outputs");
     const int stride = D + 1;
-    const int F = to_int(binned.n_features(), "features");
+    const int F = to_int32(binned.n_features(), "features");
     const std::size_t values = out.values().size();
     s.samples.reserve(samples.size());
     if (n_samples > 0)
@@ -764,7 +747,7 @@ void context::build_histogram(const binned_matrix& binned, const row_matrix& spl
     chunks = std::max<index_t>(chunks, 1);
     const int per_block = static_cast<int>((n_samples + chunks - 1) / chunks);
     const dim3 grid(F, static_cast<unsigned>(chunks));
-    const int rows = to_int(binned.rows, "rows");
+    const int rows = to_int32(binned.rows, "rows");
     if (n_samples > 0) {
         if (shared_bytes <= k_shared_budget)
             GBRL_CUDA_LAUNCH(sample_histogram_kernel<true>, grid, k_histogram, shared_bytes, c.stream, s.bins.data(),
@@ -787,8 +770,8 @@ namespace gbrl::cuda_detail {
 
 binned_matrix context::bin_numeric(const feature_view& features, generator_kind generator, int n_bins) {
     context_impl& c = ensure_impl(impl_);
-    const int rows = to_int(features.rows(), "rows");
-    const int F = to_int(features.n_numeric(), "numeric features");
+    const int rows = to_int32(features.rows(), "rows");
+    const int F = to_int32(features.n_numeric(), "numeric features");
     binned_matrix binned;
     binned.rows = rows;
     binned.n_numeric = F;

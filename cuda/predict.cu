@@ -236,23 +236,6 @@ void launch_predict(const predict_args& args, dim3 grid, bool shared, std::size_
                          args.first_output, args.predictions);
 }
 
-int multiprocessors() {
-    static const int count = [] {
-        int device = 0;
-        GBRL_CUDA_CHECK(cudaGetDevice(&device));
-        int n = 0;
-        GBRL_CUDA_CHECK(cudaDeviceGetAttribute(&n, cudaDevAttrMultiProcessorCount, device));
-        return n;
-    }();
-    return count;
-}
-
-std::int32_t narrow(index_t value, const char* what) {
-    detail::require<value_error>(value >= 0 && value < (index_t{1} << 31), "gbrl::cuda: ", what, " (", value,
-                                 ") does not fit the device layout's 32-bit offsets");
-    return static_cast<std::int32_t>(value);
-}
-
 void reset_if_stale(device_forest& mirror, index_t n_trees, bool greedy, index_t n_outputs, index_t n_numeric) {
     if (mirror.n_trees > n_trees || mirror.greedy != greedy || mirror.n_outputs != n_outputs ||
         mirror.n_numeric != n_numeric || mirror.n_trees == 0) {
@@ -277,11 +260,11 @@ void append_offsets_and_leaves(device_forest& mirror, const std::vector<index_t>
     const auto m = static_cast<std::size_t>(mirror.n_trees);
     const auto count = static_cast<std::size_t>(n) - m;
     std::vector<std::int32_t> offsets(count);
-    for (std::size_t k = 0; k < count; ++k) offsets[k] = narrow(structure_begin[m + 1 + k], "a structure offset");
+    for (std::size_t k = 0; k < count; ++k) offsets[k] = to_int32(structure_begin[m + 1 + k], "a structure offset");
     mirror.structure_begin.reserve(m + 1 + count, true, m + 1);
     GBRL_CUDA_CHECK(cudaMemcpy(mirror.structure_begin.data() + m + 1, offsets.data(), count * sizeof(std::int32_t),
                                cudaMemcpyHostToDevice));
-    for (std::size_t k = 0; k < count; ++k) offsets[k] = narrow(leaf_begin[m + 1 + k], "a leaf offset");
+    for (std::size_t k = 0; k < count; ++k) offsets[k] = to_int32(leaf_begin[m + 1 + k], "a leaf offset");
     mirror.leaf_begin.reserve(m + 1 + count, true, m + 1);
     GBRL_CUDA_CHECK(cudaMemcpy(mirror.leaf_begin.data() + m + 1, offsets.data(), count * sizeof(std::int32_t),
                                cudaMemcpyHostToDevice));
@@ -353,7 +336,7 @@ void predict_on_device(context_impl& c, const Forest& forest, const feature_view
     const index_t n_numeric = features.n_numeric();
     const index_t n_categorical = features.n_categorical();
     const index_t n_outputs = forest.n_outputs();
-    narrow(rows * std::max<index_t>({n_numeric, n_categorical, n_outputs}), "the batch size");
+    to_int32(rows * std::max<index_t>({n_numeric, n_categorical, n_outputs}), "the batch size");
     c.features.reserve(static_cast<std::size_t>(rows * n_numeric));
     c.codes.reserve(static_cast<std::size_t>(rows * n_categorical));
     c.predictions.reserve(static_cast<std::size_t>(rows * n_outputs));
@@ -369,7 +352,7 @@ void predict_on_device(context_impl& c, const Forest& forest, const feature_view
 
     const index_t n_trees = last - first;
     const index_t tiles = (rows + k_predict_tile - 1) / k_predict_tile;
-    const index_t target_blocks = index_t{multiprocessors()} * 16;
+    const index_t target_blocks = index_t{multiprocessor_count()} * 16;
     index_t tree_blocks = std::max<index_t>(1, (target_blocks + tiles - 1) / tiles);
     tree_blocks = std::min(tree_blocks, std::max<index_t>(1, n_trees / 64)); // at least 64 trees per block
     tree_blocks = std::min<index_t>(tree_blocks, 65535);
@@ -390,8 +373,8 @@ void predict_on_device(context_impl& c, const Forest& forest, const feature_view
     args.leaves = c.forest.leaves.data();
     args.structure_begin = c.forest.structure_begin.data();
     args.leaf_begin = c.forest.leaf_begin.data();
-    args.first_tree = narrow(first, "a tree index");
-    args.last_tree = narrow(last, "a tree index");
+    args.first_tree = to_int32(first, "a tree index");
+    args.last_tree = to_int32(last, "a tree index");
     args.trees_per_block = static_cast<std::int32_t>(trees_per_block);
     args.n_outputs = static_cast<std::int32_t>(n_outputs);
     args.predictions = c.predictions.data();
