@@ -25,7 +25,8 @@ add_test(NAME packaging.failtest.cuda_without_library
          COMMAND "${CMAKE_COMMAND}" "-DBUILD_DIR=${CMAKE_BINARY_DIR}" "-DBUILD_TYPE=$<CONFIG>"
                  "-DCONTROL_TARGET=gbrl_failtest_cuda_without_library_control"
                  "-DTARGET=gbrl_failtest_cuda_without_library"
-                 -P "${CMAKE_CURRENT_SOURCE_DIR}/cuda/expect_link_message.cmake")
+                 "-DEXPECT_TEXT=target_link_libraries(<target> PRIVATE gbrl::cuda)"
+                 -P "${CMAKE_CURRENT_SOURCE_DIR}/cmake/expect_compile_error.cmake")
 set_tests_properties(packaging.failtest.cuda_without_library PROPERTIES RESOURCE_LOCK gbrl_build_tree
                                                                         LABELS packaging TIMEOUT 300)
 
