@@ -5,8 +5,9 @@
 // Cases:
 //   fit/     one ensemble.step(X, G) of oblivious<cosine> (quantile, 256 bins, depth 4), F = 64,
 //            D = 3, N in {2048, 65536, 1048576}: cpu with every thread, cuda end to end (copying X
-//            and G to the device included), and cuda's device time split into its stages; greedy<l2>
-//            at N = 65536 (cuda: host learner with device histograms)
+//            and G to the device included), cuda on rows of a prediction cache (the observations
+//            already on the device, as in the trainers), and cuda's device time split into its
+//            stages; greedy<l2> at N = 65536
 //   predict/ K = 100,000 random depth-4 oblivious trees (D = 3) over N = 65,536 rows of 8 features:
 //            cpu, cuda end to end (X up, predictions up and down), and cuda's kernel time alone
 //   cache/   ensemble.update(cache) of one new tree on a cache of 65,536 rows
@@ -131,9 +132,15 @@ int main(int argc, char** argv) {
         ensemble_of<learner, gbrl::cuda> gpu(fit_settings(4, static_cast<int>(F)));
         const double cpu_s = time_median(1, reps, [&] { cpu.step(x, g); });
         const double gpu_s = time_median(2, reps, [&] { gpu.step(x, g); });
+        // The trainers' flow: the batch is rows of a prediction cache, whose observations the cuda
+        // backend keeps on the device (uploaded once, here by the warm-up call).
+        std::vector<std::int32_t> all_rows(static_cast<std::size_t>(n));
+        for (std::size_t k = 0; k < all_rows.size(); ++k) all_rows[k] = static_cast<std::int32_t>(k);
+        const gbrl::prediction_cache cache = gpu.make_cache(x);
+        const double gpu_cache_s = time_median(2, reps, [&] { gpu.step(cache, all_rows, g); });
         // The device stages, from the context's events.
         gbrl::cuda_detail::context context;
-        gbrl::cuda_detail::oblivious_request request;
+        gbrl::cuda_detail::growth_request request;
         row_matrix split = g;
         const std::vector<double> weights(static_cast<std::size_t>(F), 1.0);
         request.numeric = x.data();
@@ -163,15 +170,18 @@ int main(int argc, char** argv) {
                               {"cpu_ms", cpu_s * 1e3},
                               {"cuda_ms", gpu_s * 1e3},
                               {"speedup", cpu_s / gpu_s},
+                              {"cuda_from_cache_rows_ms", gpu_cache_s * 1e3},
+                              {"speedup_from_cache_rows", cpu_s / gpu_cache_s},
                               {"cuda_upload_ms", median(upload)},
                               {"cuda_binning_ms", median(binning)},
                               {"cuda_growth_ms", median(growth)},
                               {"cuda_download_ms", median(download)},
                               {"cuda_grow_wall_ms", median(total)},
                               {"cuda_device_ms_without_upload", median(binning) + median(growth) + median(download)}};
-        std::printf("%-44s cpu %9.3f ms  cuda %8.3f ms  x%6.1f | device: upload %.3f bin %.3f grow %.3f down %.3f\n",
-                    row["case"].get<std::string>().c_str(), cpu_s * 1e3, gpu_s * 1e3, cpu_s / gpu_s, median(upload),
-                    median(binning), median(growth), median(download));
+        std::printf("%-44s cpu %9.3f ms  cuda %8.3f ms  x%6.1f  from cache rows %8.3f ms  x%6.1f | device: upload "
+                    "%.3f bin %.3f grow %.3f down %.3f\n",
+                    row["case"].get<std::string>().c_str(), cpu_s * 1e3, gpu_s * 1e3, cpu_s / gpu_s, gpu_cache_s * 1e3,
+                    cpu_s / gpu_cache_s, median(upload), median(binning), median(growth), median(download));
         results["fit"].push_back(row);
     }
     {
@@ -183,13 +193,20 @@ int main(int argc, char** argv) {
         ensemble_of<learner, gbrl::cuda> gpu(fit_settings(4, static_cast<int>(F)));
         const double cpu_s = time_median(1, 7, [&] { cpu.step(x, g); });
         const double gpu_s = time_median(1, 7, [&] { gpu.step(x, g); });
-        nlohmann::json row = {{"case", "fit/greedy_l2_host_learner/N" + std::to_string(n) + "/F64/D3/depth4"},
+        std::vector<std::int32_t> all_rows(static_cast<std::size_t>(n));
+        for (std::size_t k = 0; k < all_rows.size(); ++k) all_rows[k] = static_cast<std::int32_t>(k);
+        const gbrl::prediction_cache cache = gpu.make_cache(x);
+        const double gpu_cache_s = time_median(2, 7, [&] { gpu.step(cache, all_rows, g); });
+        nlohmann::json row = {{"case", "fit/greedy_l2/N" + std::to_string(n) + "/F64/D3/depth4"},
                               {"rows", n},
                               {"cpu_ms", cpu_s * 1e3},
                               {"cuda_ms", gpu_s * 1e3},
-                              {"speedup", cpu_s / gpu_s}};
-        std::printf("%-44s cpu %9.3f ms  cuda %8.3f ms  x%6.1f\n", row["case"].get<std::string>().c_str(), cpu_s * 1e3,
-                    gpu_s * 1e3, cpu_s / gpu_s);
+                              {"speedup", cpu_s / gpu_s},
+                              {"cuda_from_cache_rows_ms", gpu_cache_s * 1e3},
+                              {"speedup_from_cache_rows", cpu_s / gpu_cache_s}};
+        std::printf("%-44s cpu %9.3f ms  cuda %8.3f ms  x%6.1f  from cache rows %8.3f ms  x%6.1f\n",
+                    row["case"].get<std::string>().c_str(), cpu_s * 1e3, gpu_s * 1e3, cpu_s / gpu_s, gpu_cache_s * 1e3,
+                    cpu_s / gpu_cache_s);
         results["fit"].push_back(row);
     }
 

@@ -178,8 +178,65 @@ struct growth_scratch {
     device_buffer<double> leaf_sums;
     device_buffer<float> leaf_values;
     device_buffer<std::int32_t> samples;
+    device_buffer<std::int32_t> rows_of;  ///< a step on cache rows: the rows, uploaded
+    device_buffer<double> node_gain;      ///< greedy: best gain per (node, feature) of a level
+    device_buffer<std::int32_t> node_bin; ///< greedy: its candidate (-1: none)
     pinned_buffer<float> staging;
 };
+
+/// Copies a host matrix (rows x cols, row stride in elements) to a dense device matrix.
+template <class T>
+void upload_rows(T* device, const T* host, index_t rows, index_t cols, index_t stride, cudaStream_t stream) {
+    if (rows == 0 || cols == 0) return;
+    if (stride == cols || rows == 1)
+        GBRL_CUDA_CHECK(cudaMemcpyAsync(device, host, static_cast<std::size_t>(rows * cols) * sizeof(T),
+                                        cudaMemcpyHostToDevice, stream));
+    else
+        GBRL_CUDA_CHECK(cudaMemcpy2DAsync(device, static_cast<std::size_t>(cols) * sizeof(T), host,
+                                          static_cast<std::size_t>(stride) * sizeof(T),
+                                          static_cast<std::size_t>(cols) * sizeof(T), static_cast<std::size_t>(rows),
+                                          cudaMemcpyHostToDevice, stream));
+}
+
+/// A prediction cache's observations and predictions in device memory: the cuda backend's
+/// backend_attachment, uploaded at the cache's first device use and kept for its life.
+struct cached_batch {
+    device_buffer<float> numeric;      ///< rows x n_numeric, row-major
+    device_buffer<std::int32_t> codes; ///< rows x n_categorical, row-major
+    device_buffer<float> predictions;  ///< rows x n_outputs, row-major: equal to the cache's
+    index_t rows = 0;
+    index_t n_numeric = 0;
+    index_t n_categorical = 0;
+    index_t n_outputs = 0;
+};
+
+/// The cache's device copy; made (observations and predictions uploaded on the stream) where the
+/// attachment is empty or was made for another shape.
+inline cached_batch& attached_batch(backend_attachment& attachment, const feature_view& observations,
+                                    const float* predictions, index_t n_outputs, cudaStream_t stream) {
+    auto* batch = static_cast<cached_batch*>(attachment.data.get());
+    if (batch != nullptr && batch->rows == observations.rows() && batch->n_numeric == observations.n_numeric() &&
+        batch->n_categorical == observations.n_categorical() && batch->n_outputs == n_outputs)
+        return *batch;
+    auto fresh = std::make_shared<cached_batch>();
+    const index_t rows = observations.rows();
+    fresh->rows = rows;
+    fresh->n_numeric = observations.n_numeric();
+    fresh->n_categorical = observations.n_categorical();
+    fresh->n_outputs = n_outputs;
+    fresh->numeric.reserve(static_cast<std::size_t>(rows * fresh->n_numeric));
+    fresh->codes.reserve(static_cast<std::size_t>(rows * fresh->n_categorical));
+    fresh->predictions.reserve(static_cast<std::size_t>(rows * n_outputs));
+    if (rows > 0 && fresh->n_numeric > 0)
+        upload_rows(fresh->numeric.data(), observations.numeric_row(0), rows, fresh->n_numeric,
+                    rows > 1 ? observations.numeric_row(1) - observations.numeric_row(0) : fresh->n_numeric, stream);
+    if (rows > 0 && fresh->n_categorical > 0)
+        upload_rows(fresh->codes.data(), observations.code_row(0), rows, fresh->n_categorical,
+                    rows > 1 ? observations.code_row(1) - observations.code_row(0) : fresh->n_categorical, stream);
+    if (rows > 0) upload_rows(fresh->predictions.data(), predictions, rows, n_outputs, n_outputs, stream);
+    attachment.data = fresh;
+    return *fresh;
+}
 
 struct context_impl {
     cudaStream_t stream = nullptr;
@@ -226,20 +283,6 @@ inline std::int32_t to_int32(index_t value, const char* what) {
     detail::require<value_error>(value >= 0 && value < (index_t{1} << 31), "gbrl::cuda: ", what, " (", value,
                                  ") does not fit the device's 32-bit indices");
     return static_cast<std::int32_t>(value);
-}
-
-/// Copies a host matrix (rows x cols, row stride in elements) to a dense device matrix.
-template <class T>
-void upload_rows(T* device, const T* host, index_t rows, index_t cols, index_t stride, cudaStream_t stream) {
-    if (rows == 0 || cols == 0) return;
-    if (stride == cols || rows == 1)
-        GBRL_CUDA_CHECK(cudaMemcpyAsync(device, host, static_cast<std::size_t>(rows * cols) * sizeof(T),
-                                        cudaMemcpyHostToDevice, stream));
-    else
-        GBRL_CUDA_CHECK(cudaMemcpy2DAsync(device, static_cast<std::size_t>(cols) * sizeof(T), host,
-                                          static_cast<std::size_t>(stride) * sizeof(T),
-                                          static_cast<std::size_t>(cols) * sizeof(T), static_cast<std::size_t>(rows),
-                                          cudaMemcpyHostToDevice, stream));
 }
 
 } // namespace gbrl::cuda_detail

@@ -137,6 +137,38 @@ void predict_on_device(context_impl& c, const Forest& forest, const feature_view
     GBRL_CUDA_CHECK(cudaEventElapsedTime(&c.predict_kernel_ms, c.events[0], c.events[1]));
 }
 
+/// A cache's update: its observations and predictions stay on the device; only the predictions
+/// come back.
+template <class Forest>
+void predict_cached_on_device(context_impl& c, const Forest& forest, backend_attachment& cache,
+                              const feature_view& observations, index_t first, index_t last, float* predictions) {
+    constexpr bool greedy = std::is_same_v<Forest, greedy_forest>;
+    detail::require<value_error>(first >= 0 && first <= last && last <= forest.n_trees(), "gbrl::cuda: tree range [",
+                                 first, ", ", last, ") is not inside the ", forest.n_trees(), " trees");
+    if (first == last || observations.rows() == 0) return;
+    sync(c.forest, forest);
+    const index_t n_outputs = forest.n_outputs();
+    to_int32(observations.rows() *
+                 std::max<index_t>({observations.n_numeric(), observations.n_categorical(), n_outputs}),
+             "the batch size");
+    try {
+        cached_batch& batch = attached_batch(cache, observations, predictions, n_outputs, c.stream);
+        const device_rows rows{batch.numeric.data(), batch.codes.data(),  batch.rows,
+                               batch.n_numeric,      batch.n_categorical, batch.predictions.data()};
+        GBRL_CUDA_CHECK(cudaEventRecord(c.events[0], c.stream));
+        predict_trees<greedy>(c.forest, rows, first, last, c.partials, c.stream);
+        GBRL_CUDA_CHECK(cudaEventRecord(c.events[1], c.stream));
+        GBRL_CUDA_CHECK(cudaMemcpyAsync(predictions, batch.predictions.data(),
+                                        static_cast<std::size_t>(batch.rows * n_outputs) * sizeof(float),
+                                        cudaMemcpyDeviceToHost, c.stream));
+        GBRL_CUDA_CHECK(cudaStreamSynchronize(c.stream));
+        GBRL_CUDA_CHECK(cudaEventElapsedTime(&c.predict_kernel_ms, c.events[0], c.events[1]));
+    } catch (...) {
+        cache.data.reset(); // the device copy may be part-way through the update: make it afresh next time
+        throw;
+    }
+}
+
 thread_local context* bound_context = nullptr;
 
 } // namespace
@@ -170,6 +202,15 @@ void context::predict(const oblivious_forest& forest, const feature_view& featur
 void context::predict(const greedy_forest& forest, const feature_view& features, index_t first, index_t last,
                       float* predictions) {
     predict_on_device(ensure_impl(impl_), forest, features, first, last, predictions);
+}
+
+void context::predict_cached(const oblivious_forest& forest, backend_attachment& cache,
+                             const feature_view& observations, index_t first, index_t last, float* predictions) {
+    predict_cached_on_device(ensure_impl(impl_), forest, cache, observations, first, last, predictions);
+}
+void context::predict_cached(const greedy_forest& forest, backend_attachment& cache, const feature_view& observations,
+                             index_t first, index_t last, float* predictions) {
+    predict_cached_on_device(ensure_impl(impl_), forest, cache, observations, first, last, predictions);
 }
 
 std::size_t context::tree_bytes() const { return impl_ ? impl_->forest.bytes() : 0; }

@@ -255,6 +255,53 @@ TEMPLATE_TEST_CASE("the prediction cache equals a full predict bit for bit after
     CHECK(n_different(every_step.predictions(), naive_predict(model, fixed.numeric, codes, 0, 31)) == 0);
 }
 
+TEMPLATE_TEST_CASE("a step on rows of a cache grows the tree of a step on those rows gathered", "[boosting][cache]",
+                   greedy_l2, greedy_cosine, oblivious_l2, oblivious_cosine_uniform) {
+    gbrl::rng random(43);
+    TestType on_rows(settings_of(3, 4, 2));
+    train(on_rows, random, 1, 200);
+    TestType on_gathered = on_rows;
+    const batch rollout = make_batch(random, 500, 4, 2, 3);
+    const gbrl::code_matrix codes = on_rows.categories().lookup(rollout.strings);
+    gbrl::prediction_cache cache = on_rows.make_cache(rollout.numeric, codes);
+    for (int step = 0; step < 6; ++step) {
+        std::vector<std::int32_t> rows;
+        for (std::int32_t i = 0; i < 500; ++i)
+            if (random.uniform() < 0.3) rows.push_back(i);
+        rows.push_back(rows.front()); // a row may come twice
+        const auto n = static_cast<index_t>(rows.size());
+        gbrl::row_matrix gradients(n, 3);
+        gbrl::row_matrix numeric(n, 4);
+        gbrl::code_matrix gathered_codes(n, 2);
+        for (index_t k = 0; k < n; ++k) {
+            numeric.row(k) = rollout.numeric.row(rows[static_cast<std::size_t>(k)]);
+            gathered_codes.row(k) = codes.row(rows[static_cast<std::size_t>(k)]);
+            for (int d = 0; d < 3; ++d)
+                gradients(k, d) =
+                    static_cast<float>(numeric(k, 0) > 0 ? 1 - d : d) + static_cast<float>(random.uniform());
+        }
+        on_rows.step(cache, rows, gradients);
+        on_gathered.step(numeric, gathered_codes, gradients);
+        on_rows.update(cache);
+        INFO("step " << step);
+        CHECK(all_conditions(on_rows.forest()) == all_conditions(on_gathered.forest()));
+        CHECK(on_rows.forest().leaf_values() == on_gathered.forest().leaf_values());
+        CHECK(n_different(cache.predictions(), on_rows.predict(rollout.numeric, codes)) == 0);
+    }
+    const std::vector<std::int32_t> outside{0, 500};
+    CHECK_THROWS_AS(on_rows.step(cache, outside, gbrl::row_matrix::Zero(2, 3)), gbrl::shape_error);
+    CHECK_THROWS_WITH(on_rows.step(cache, outside, gbrl::row_matrix::Zero(2, 3)),
+                      Catch::Contains("row 500 is not one of the cache's 500 rows"));
+    const std::vector<std::int32_t> two{1, 2};
+    CHECK_THROWS_AS(on_rows.step(cache, two, gbrl::row_matrix::Zero(3, 3)), gbrl::shape_error);
+    TestType other(settings_of(3, 4, 2));
+    CHECK_THROWS_WITH(other.step(cache, two, gbrl::row_matrix::Zero(2, 3)),
+                      Catch::Contains("was not made by this ensemble"));
+    gbrl::row_matrix bad = gbrl::row_matrix::Zero(2, 3);
+    bad(1, 2) = std::nanf("");
+    CHECK_THROWS_AS(on_rows.step(cache, two, bad), gbrl::error);
+}
+
 TEST_CASE("a cache made from strings before the dictionary knows them follows the dictionary", "[boosting][cache]") {
     // The cache is made on the rollout before any tree, as a trainer does; the steps then add the
     // rollout's categories to the dictionary.

@@ -16,6 +16,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 namespace {
@@ -246,9 +247,53 @@ void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, 
     for (std::size_t k = 0; k < a.size(); ++k)
         worst = std::max(worst, std::abs(double(a[k]) - b[k]) / std::max(1e-3, std::abs(double(a[k]))));
     CHECK(worst <= 1e-5);
+    if constexpr (std::is_same_v<typename Learner::tree_type, gbrl::greedy_tree>) {
+        // The whole layout: node order, children, leaf numbering.
+        const auto& cpu_nodes = cpu.forest().nodes();
+        const auto& gpu_nodes = gpu.forest().nodes();
+        REQUIRE(cpu_nodes.size() == gpu_nodes.size());
+        for (std::size_t k = 0; k < cpu_nodes.size(); ++k) {
+            INFO("node " << k);
+            CHECK(cpu_nodes[k] == gpu_nodes[k]);
+        }
+        CHECK(cpu.forest().node_begin() == gpu.forest().node_begin());
+    }
     const row_matrix probe = gaussian(random, 1000, n_numeric);
     const gbrl::code_matrix probe_codes = random_codes(random, 1000, n_categorical, 6);
     CHECK(relative_error(gpu.predict(probe, probe_codes), cpu.predict(probe, probe_codes)) <= 1e-5);
+}
+
+/// Steps on rows of a cache (the trainers' minibatches) and the cache's updates, on both backends:
+/// the same trees, the cache equal to a full predict bit for bit, and a copied cache independent.
+template <class Learner> void check_cache_steps(int n_outputs, int n_numeric, int depth) {
+    gbrl::rng random(77 + n_outputs + depth);
+    const auto settings = settings_of(n_outputs, n_numeric, 0, depth);
+    cpu_ensemble<Learner> cpu(settings);
+    cuda_ensemble<Learner> gpu(settings);
+    const row_matrix rollout = gaussian(random, 3000, n_numeric);
+    auto cpu_cache = cpu.make_cache(rollout);
+    auto gpu_cache = gpu.make_cache(rollout);
+    gbrl::prediction_cache copied;
+    for (int t = 0; t < 12; ++t) {
+        std::vector<std::int32_t> rows;
+        for (std::int32_t i = 0; i < 3000; ++i)
+            if (random.uniform() < 0.2) rows.push_back(i);
+        row_matrix gathered(static_cast<index_t>(rows.size()), n_numeric);
+        for (std::size_t k = 0; k < rows.size(); ++k) gathered.row(static_cast<index_t>(k)) = rollout.row(rows[k]);
+        const row_matrix g = gradients_of(random, gathered, n_outputs);
+        cpu.step(cpu_cache, rows, g);
+        gpu.step(gpu_cache, rows, g);
+        cpu.update(cpu_cache);
+        gpu.update(gpu_cache);
+        if (t == 5) copied = gpu_cache; // starts without device data: uploads its own at its update
+        if (t > 5) gpu.update(copied);
+    }
+    INFO(Learner::name << " " << Learner::criterion::name << ", depth " << depth << ", outputs " << n_outputs);
+    CHECK(gbrl_test::all_conditions(cpu.forest()) == gbrl_test::all_conditions(gpu.forest()));
+    const row_matrix full = gpu.predict(rollout);
+    CHECK(gbrl_test::n_different(gpu_cache.predictions(), full) == 0);
+    CHECK(gbrl_test::n_different(copied.predictions(), full) == 0);
+    CHECK(relative_error(gpu_cache.predictions(), cpu_cache.predictions()) <= 1e-5);
 }
 
 } // namespace
@@ -264,10 +309,28 @@ TEST_CASE("cuda: oblivious trees grown on the device equal the CPU's", "[cuda][g
     check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(3, 5, 2, 0, 4, 256, 2);       // stops early
 }
 
-TEST_CASE("cuda: host-learner trees with device histograms equal the CPU's", "[cuda][grow]") {
-    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(3, 5000, 8, 0, 4, 256, 3);
+TEST_CASE("cuda: greedy trees grown on the device equal the CPU's", "[cuda][grow][greedy]") {
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(3, 5000, 8, 0, 4, 256, 5);
+    check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(3, 5000, 8, 0, 4, 256, 5);
+    check_trees<gbrl::greedy<gbrl::cosine>, gbrl::uniform>(2, 3000, 6, 0, 5, 64, 4);
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::uniform>(1, 3000, 6, 0, 3, 32, 4);
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(2, 4000, 5, 0, 1, 256, 3);        // a stump
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(3, 70000, 16, 0, 6, 256, 2);      // slot groups
+    check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(4, 2000, 5, 0, 4, 1000, 2);   // wide bins: global sums
+    check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(3, 300, 4, 0, 6, 256, 4, 40); // leaves close early
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(3, 5, 2, 0, 4, 256, 2);           // stops early
+}
+
+TEST_CASE("cuda: batches with categorical features (host learner, device histograms) equal the CPU's", "[cuda][grow]") {
     check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(2, 3000, 6, 2, 5, 64, 3);
-    check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(3, 4000, 5, 3, 4, 256, 3); // categorical
+    check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(3, 4000, 5, 3, 4, 256, 3);
+}
+
+TEST_CASE("cuda: steps on a cache's rows and its updates keep the observations on the device",
+          "[cuda][cache][predict]") {
+    check_cache_steps<gbrl::oblivious<gbrl::cosine>>(3, 4, 4);
+    check_cache_steps<gbrl::greedy<gbrl::l2>>(2, 5, 4);
+    check_cache_steps<gbrl::greedy<gbrl::cosine>>(1, 3, 3);
 }
 
 TEST_CASE("cuda: a short PPO run on CartPole learns on the GPU", "[cuda][rl]") {

@@ -209,6 +209,32 @@ TEMPLATE_TEST_CASE("an adopted cache brought up to date equals predict_raw", "[r
     CHECK(model.gather(mid_way, all).policy != gbrl::row_matrix::Zero(128, k_policy_outputs));
 }
 
+TEMPLATE_TEST_CASE("a step on rows of the cache equals a step on those rows gathered", "[rl][actor_critic]", shared,
+                   separate) {
+    gbrl::rng random(55);
+    const gbrl::row_matrix x = uniform_matrix(random, 200, 2);
+    TestType on_rows(settings_of(1.0, 1.0));
+    TestType on_gathered(settings_of(1.0, 1.0));
+    auto cache = on_rows.adopt_cache(x, on_rows.predict_raw(x));
+    for (int step = 0; step < 4; ++step) {
+        std::vector<std::int32_t> rows;
+        for (std::int32_t i = 0; i < 200; ++i)
+            if (random.uniform() < 0.4) rows.push_back(i);
+        gbrl::row_matrix gathered(static_cast<index_t>(rows.size()), 2);
+        for (std::size_t k = 0; k < rows.size(); ++k) gathered.row(static_cast<index_t>(k)) = x.row(rows[k]);
+        const gradients g = gradients_for(random, gathered, step == 2);
+        on_rows.step(cache, rows, g.policy, g.value);
+        on_gathered.step(gathered, g.policy, g.value);
+        on_rows.update(cache);
+        INFO("step " << step);
+        CHECK(on_rows.predict_raw(x) == on_gathered.predict_raw(x));
+    }
+    CHECK(trees_per_ensemble(on_rows) == trees_per_ensemble(on_gathered));
+    const std::vector<std::int32_t> two{3, 4};
+    const gradients wrong = gradients_for(random, uniform_matrix(random, 3, 2), false);
+    CHECK_THROWS_AS(on_rows.step(cache, two, wrong.policy, wrong.value), gbrl::shape_error);
+}
+
 TEST_CASE("actor-critic constructors reject ensembles of the wrong width", "[rl][actor_critic]") {
     gbrl::ensemble_settings e;
     e.n_numeric = 2;

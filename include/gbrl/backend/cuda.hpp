@@ -9,15 +9,20 @@
 //   condition, the leaf values, two 4-byte offsets per tree), grown geometrically and brought up to
 //   date with the newly appended trees only; prediction is tiled over (sample block x tree block)
 //   with the sums in registers.
-// - growth of oblivious trees on numeric features (quantile or uniform thresholds, l2 or cosine,
-//   mean_gradient leaves): binning, per-level histograms with the sibling by subtraction, the split
-//   scan, the best-split reduction, the partition and the leaf values all run on the device, with
-//   one transfer back per tree.
-// - greedy trees, and batches with categorical features: binned on the host and grown by the host
-//   learner, with every histogram built on the device (the batch's bins are uploaded once per
-//   tree; each node's histogram is one round trip).
+// - growth of oblivious and greedy trees on numeric features (quantile or uniform thresholds, l2 or
+//   cosine, mean_gradient leaves): binning, per-level histograms with the sibling by subtraction,
+//   the split scans, the best-split reductions (one per level, or one per node), the partition and
+//   the leaf values all run on the device, with one transfer back per tree.
+// - prediction caches: a cache's observations and predictions are uploaded once, at its first use
+//   on the device, and kept with it (backend_attachment); updates move only the new predictions
+//   back, and steps on the cache's rows (the trainers' minibatches) only the row indices and the
+//   gradients in.
+// - batches with categorical features: binned on the host and grown by the host learner, with every
+//   histogram built on the device (the batch's bins are uploaded once per tree; each node's
+//   histogram is one round trip).
 
 #include "gbrl/backend/backend.hpp"
+#include "gbrl/backend/cache_attachment.hpp"
 #include "gbrl/core/error.hpp"
 #include "gbrl/data/quantile.hpp"
 #include "gbrl/data/uniform.hpp"
@@ -66,10 +71,13 @@ template <class T> inline constexpr bool k_library_linked = GBRL_CUDA_LIBRARY_LI
 enum class criterion_kind : int { l2, cosine };
 enum class generator_kind : int { quantile, uniform };
 
-/// Everything the device needs to grow one oblivious tree from a batch of numeric features.
-struct oblivious_request {
-    const float* numeric = nullptr; ///< rows x n_numeric, row stride numeric_stride
+/// Everything the device needs to grow one tree from a batch of numeric features.
+struct growth_request {
+    /// The observations: a batch in host memory (rows x n_numeric, row stride numeric_stride), or,
+    /// where from_cache is set, rows of a prediction cache's observations, which stay on the device.
+    const float* numeric = nullptr;
     index_t numeric_stride = 0;
+    const cache_rows* from_cache = nullptr;
     index_t rows = 0;
     index_t n_numeric = 0;
     const float* split_gradients = nullptr; ///< rows x n_outputs, row-major (the criterion's G')
@@ -112,8 +120,16 @@ class context {
     void predict(const greedy_forest& forest, const feature_view& features, index_t first, index_t last,
                  float* predictions);
 
-    /// One oblivious tree grown on the device (leaves: the mean raw gradient, unscaled).
-    oblivious_tree grow_oblivious(const oblivious_request& request);
+    /// The same for a prediction cache's observations, kept on the device with the cache (uploaded,
+    /// with its predictions, where the attachment is still empty).
+    void predict_cached(const oblivious_forest& forest, backend_attachment& cache, const feature_view& observations,
+                        index_t first, index_t last, float* predictions);
+    void predict_cached(const greedy_forest& forest, backend_attachment& cache, const feature_view& observations,
+                        index_t first, index_t last, float* predictions);
+
+    /// One tree grown on the device (leaves: the mean raw gradient, unscaled).
+    oblivious_tree grow_oblivious(const growth_request& request);
+    greedy_tree grow_greedy(const growth_request& request);
 
     /// The numeric half of binning (thresholds and bins) computed on the device and copied back, for
     /// tests: it equals bin_numeric<Generator> of the same features.
@@ -148,8 +164,8 @@ context* exchange_bound_context(context* bound) noexcept;
 void bound_build_histogram(const binned_matrix& binned, const row_matrix& split_gradients,
                            std::span<const std::int32_t> samples, histogram& out);
 
-/// Whether the histograms of an oblivious tree of these settings fit the device path's memory budget.
-bool oblivious_fits_device(index_t n_numeric, index_t n_outputs, const tree_settings& settings);
+/// Whether the histograms of a tree of these settings fit the device growth's memory budget.
+bool growth_fits_device(index_t n_numeric, index_t n_outputs, const tree_settings& settings);
 
 /// Whether a CUDA device can be used, and a line naming it (or saying why none can).
 bool device_available() noexcept;
@@ -223,6 +239,14 @@ struct cuda {
                         index_t last, float* predictions, int /*n_threads*/) {
         device.with([&](cuda_detail::context& c) { c.predict(forest, features, first, last, predictions); });
     }
+    /// A prediction cache's update: its observations stay on the device between calls.
+    template <class Forest>
+    static void predict_cached(state<Forest>& device, const Forest& forest, backend_attachment& cache,
+                               const feature_view& observations, index_t first, index_t last, float* predictions,
+                               int /*n_threads*/) {
+        device.with(
+            [&](cuda_detail::context& c) { c.predict_cached(forest, cache, observations, first, last, predictions); });
+    }
 
     /// Grows a tree with the host learner, its histograms built on the device from bins uploaded once.
     template <class Learner, class Leaf, class Forest>
@@ -244,42 +268,50 @@ struct cuda {
     /// Whether a step of this ensemble type on these features grows its tree wholly on the device.
     template <class Learner, class Generator, class Leaf>
     static bool grows_on_device(const feature_view& features, const tree_settings& settings, index_t n_outputs) {
-        if constexpr (std::is_same_v<typename Learner::tree_type, oblivious_tree> &&
-                      cuda_detail::device_criterion<typename Learner::criterion> &&
+        if constexpr (cuda_detail::device_criterion<typename Learner::criterion> &&
                       cuda_detail::device_generator<Generator> && std::is_same_v<Leaf, mean_gradient>)
             return features.n_categorical() == 0 && features.n_numeric() > 0 &&
-                   cuda_detail::oblivious_fits_device(features.n_numeric(), n_outputs, settings);
+                   cuda_detail::growth_fits_device(features.n_numeric(), n_outputs, settings);
         else
             return false;
     }
 
     /// The whole tree on the device (only where grows_on_device): leaves unscaled, like a learner's.
-    template <class Learner, class Generator, class Leaf, class Forest>
-    static typename Learner::tree_type grow_on_device(state<Forest>& device, const feature_view& features,
+    /// Observations: a feature_view of a host batch, or cache_rows (rows of a cache, on the device).
+    template <class Learner, class Generator, class Leaf, class Forest, class Observations>
+    static typename Learner::tree_type grow_on_device(state<Forest>& device, const Observations& observations,
                                                       const row_matrix& split_gradients, const matrix_cref& gradients,
                                                       const tree_settings& settings,
                                                       std::span<const double> feature_weights) {
-        if constexpr (std::is_same_v<typename Learner::tree_type, oblivious_tree>) {
-            cuda_detail::oblivious_request request;
-            request.numeric = features.numeric_row(0);
-            request.numeric_stride = features.rows() > 1 ? features.numeric_row(1) - features.numeric_row(0) : 0;
-            request.rows = features.rows();
-            request.n_numeric = features.n_numeric();
-            request.split_gradients = split_gradients.data();
-            request.raw_gradients = gradients.data();
-            request.raw_stride = gradients.outerStride();
-            request.n_outputs = gradients.cols();
-            request.criterion = cuda_detail::kind_of_criterion<typename Learner::criterion>();
-            request.generator = std::is_same_v<Generator, uniform> ? cuda_detail::generator_kind::uniform
-                                                                   : cuda_detail::generator_kind::quantile;
-            request.n_bins = settings.n_bins;
-            request.max_depth = settings.max_depth;
-            request.min_data_in_leaf = settings.min_data_in_leaf;
-            request.feature_weights = feature_weights.data();
-            return device.with([&](cuda_detail::context& c) { return c.grow_oblivious(request); });
+        cuda_detail::growth_request request;
+        if constexpr (std::is_same_v<Observations, cache_rows>) {
+            request.from_cache = &observations;
+            request.rows = static_cast<index_t>(observations.rows.size());
+            request.n_numeric = observations.observations.n_numeric();
         } else {
-            throw value_error("cuda: grow_on_device grows oblivious trees only");
+            request.numeric = observations.numeric_row(0);
+            request.numeric_stride =
+                observations.rows() > 1 ? observations.numeric_row(1) - observations.numeric_row(0) : 0;
+            request.rows = observations.rows();
+            request.n_numeric = observations.n_numeric();
         }
+        request.split_gradients = split_gradients.data();
+        request.raw_gradients = gradients.data();
+        request.raw_stride = gradients.outerStride();
+        request.n_outputs = gradients.cols();
+        request.criterion = cuda_detail::kind_of_criterion<typename Learner::criterion>();
+        request.generator = std::is_same_v<Generator, uniform> ? cuda_detail::generator_kind::uniform
+                                                               : cuda_detail::generator_kind::quantile;
+        request.n_bins = settings.n_bins;
+        request.max_depth = settings.max_depth;
+        request.min_data_in_leaf = settings.min_data_in_leaf;
+        request.feature_weights = feature_weights.data();
+        return device.with([&](cuda_detail::context& c) {
+            if constexpr (std::is_same_v<typename Learner::tree_type, oblivious_tree>)
+                return c.grow_oblivious(request);
+            else
+                return c.grow_greedy(request);
+        });
     }
 
   private:

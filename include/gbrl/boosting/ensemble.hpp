@@ -15,6 +15,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -117,7 +118,7 @@ class ensemble {
                       })
             if (Backend::template grows_on_device<Learner, Generator, Leaf>(features, settings_.tree,
                                                                             settings_.n_outputs))
-                return grow_on_device_and_append(features, gradients);
+                return grow_on_device_and_append(features, gradients, features.rows());
         return grow_and_append(features, bin_numeric<Generator>(features, settings_.tree.n_bins, settings_.n_threads),
                                gradients);
     }
@@ -200,13 +201,9 @@ class ensemble {
     /// Adds the trees appended since the cache was last brought up to date. The sums are the same, in
     /// the same order, as a full predict, so the cache equals predict() bit for bit.
     void update(prediction_cache& cache) const {
+        require_own_cache(cache);
         row_matrix& predictions = detail::cache_access::predictions(cache);
         index_t& applied = detail::cache_access::n_trees(cache);
-        detail::require<shape_error>(detail::cache_access::owner(cache) == identity_ &&
-                                         predictions.cols() == settings_.n_outputs && applied <= n_trees() &&
-                                         cache.numeric().cols() == settings_.n_numeric &&
-                                         cache.codes().cols() == settings_.n_categorical,
-                                     "the prediction cache was not made by this ensemble");
         if (applied == n_trees()) return;
         if (string_matrix& strings = detail::cache_access::strings(cache); strings.rows() > 0) {
             // The trees applied so far were grown before these strings had codes, so none tests them.
@@ -219,10 +216,46 @@ class ensemble {
                         any_unseen = any_unseen || codes(i, c) == k_unseen_category;
                     }
             if (!any_unseen) strings = string_matrix();
+            detail::cache_access::attachment(cache).data.reset(); // the device copy has the old codes
         }
         const feature_view features = feature_view::of(cache.numeric(), cache.codes());
-        backend_predict(features, applied, n_trees(), predictions.data());
+        if constexpr (requires {
+                          Backend::predict_cached(backend_state_, forest_, detail::cache_access::attachment(cache),
+                                                  features, applied, applied, predictions.data(), settings_.n_threads);
+                      })
+            Backend::predict_cached(backend_state_, forest_, detail::cache_access::attachment(cache), features, applied,
+                                    n_trees(), predictions.data(), settings_.n_threads);
+        else
+            backend_predict(features, applied, n_trees(), predictions.data());
         applied = n_trees();
+    }
+
+    /// Adds one tree fit on rows of the cache's observations (a minibatch of a rollout) with their
+    /// per-sample gradients G (rows.size() x D): the tree that step() grows on those rows gathered.
+    /// A device backend keeps the cache's observations on the device, so that only the row indices
+    /// and the gradients cross to it. The cache itself is not brought up to date (see update()).
+    index_t step(const prediction_cache& cache, std::span<const std::int32_t> rows, const matrix_cref& gradients) {
+        require_own_cache(cache);
+        for (const std::int32_t row : rows)
+            detail::require<shape_error>(row >= 0 && row < cache.rows(), "step: row ", row,
+                                         " is not one of the cache's ", cache.rows(), " rows");
+        const feature_view all = feature_view::of(cache.numeric(), cache.codes());
+        if constexpr (requires {
+                          Backend::template grows_on_device<Learner, Generator, Leaf>(all, settings_.tree,
+                                                                                      settings_.n_outputs);
+                      })
+            if (!rows.empty() &&
+                Backend::template grows_on_device<Learner, Generator, Leaf>(all, settings_.tree, settings_.n_outputs))
+                return grow_on_device_and_append(
+                    cache_rows{detail::cache_access::attachment(cache), all, cache.predictions(), rows}, gradients,
+                    static_cast<index_t>(rows.size()));
+        row_matrix numeric(static_cast<index_t>(rows.size()), cache.numeric().cols());
+        code_matrix codes(static_cast<index_t>(rows.size()), cache.codes().cols());
+        for (std::size_t k = 0; k < rows.size(); ++k) {
+            numeric.row(static_cast<index_t>(k)) = cache.numeric().row(rows[k]);
+            codes.row(static_cast<index_t>(k)) = cache.codes().row(rows[k]);
+        }
+        return step(feature_view::of(numeric, codes), gradients);
     }
 
   private:
@@ -246,13 +279,23 @@ class ensemble {
         return append_grown(std::move(grown));
     }
 
-    /// Device seam: the tree grown by the backend from the unbinned batch.
-    index_t grow_on_device_and_append(const feature_view& features, const matrix_cref& gradients) {
-        detail::require_finite_matrix(gradients, features.rows(), settings_.n_outputs, "gradients");
+    /// Device seam: the tree grown by the backend from the unbinned batch (a feature_view, or
+    /// cache_rows: rows of a cache's observations, which the backend keeps on the device).
+    template <class Observations>
+    index_t grow_on_device_and_append(const Observations& observations, const matrix_cref& gradients, index_t rows) {
+        detail::require_finite_matrix(gradients, rows, settings_.n_outputs, "gradients");
         row_matrix split_gradients;
         criterion_type::prepare(gradients, split_gradients);
         return append_grown(Backend::template grow_on_device<Learner, Generator, Leaf>(
-            backend_state_, features, split_gradients, gradients, settings_.tree, feature_weights_));
+            backend_state_, observations, split_gradients, gradients, settings_.tree, feature_weights_));
+    }
+
+    void require_own_cache(const prediction_cache& cache) const {
+        detail::require<shape_error>(
+            detail::cache_access::owner(cache) == identity_ && cache.predictions().cols() == settings_.n_outputs &&
+                cache.n_trees() <= n_trees() && cache.numeric().cols() == settings_.n_numeric &&
+                cache.codes().cols() == settings_.n_categorical,
+            "the prediction cache was not made by this ensemble");
     }
 
     /// Device seam: predictions += trees [first, last) through the backend (with its state if it has one).

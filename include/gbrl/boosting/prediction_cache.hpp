@@ -2,6 +2,7 @@
 // Predictions of a fixed sample set, kept current as trees are appended. Trees are only ever added,
 // so bringing the cache up to date costs the new trees alone, never a full-ensemble predict.
 
+#include "gbrl/backend/cache_attachment.hpp"
 #include "gbrl/data/matrix.hpp"
 #include "gbrl/data/string_matrix.hpp"
 
@@ -15,7 +16,8 @@ struct cache_access;
 }
 
 /// Made by ensemble::make_cache and refreshed by ensemble::update. Holds its own copy of the
-/// observations, so the caller's storage may change or go away.
+/// observations, so the caller's storage may change or go away; a device backend keeps them on the
+/// device with the cache too (uploaded once), for update() and for steps on the cache's rows.
 class prediction_cache {
   public:
     prediction_cache() = default;
@@ -42,6 +44,9 @@ class prediction_cache {
     std::uint64_t owner_ = 0; ///< the identity of the ensemble that made it (0: none)
     /// The strings, where made from strings the dictionary did not all know yet (else empty).
     string_matrix strings_;
+    /// The backend's copy of the observations and predictions (cuda: device memory; cpu: empty).
+    /// Mutable: steps on a const cache's rows may make it.
+    mutable backend_attachment attachment_;
 };
 
 namespace detail {
@@ -52,6 +57,7 @@ struct cache_access {
     static code_matrix& codes(prediction_cache& cache) { return cache.codes_; }
     static string_matrix& strings(prediction_cache& cache) { return cache.strings_; }
     static std::uint64_t owner(const prediction_cache& cache) { return cache.owner_; }
+    static backend_attachment& attachment(const prediction_cache& cache) { return cache.attachment_; }
     static prediction_cache make(row_matrix numeric, code_matrix codes, row_matrix predictions, index_t n_trees,
                                  std::uint64_t owner) {
         return {std::move(numeric), std::move(codes), std::move(predictions), n_trees, owner};

@@ -41,13 +41,13 @@ struct actor_critic_settings {
     }
 };
 
-/// Throws unless the gradients of a minibatch agree with its observations.
-inline void check_minibatch(const matrix_cref& numeric, const row_matrix& policy_gradients,
+/// Throws unless the gradients of a minibatch agree with its number of observations.
+inline void check_minibatch(index_t n_observations, const row_matrix& policy_gradients,
                             const std::vector<float>& value_gradients, int n_policy_outputs) {
-    detail::require<shape_error>(policy_gradients.rows() == numeric.rows() &&
+    detail::require<shape_error>(policy_gradients.rows() == n_observations &&
                                      policy_gradients.cols() == n_policy_outputs &&
-                                     static_cast<index_t>(value_gradients.size()) == numeric.rows(),
-                                 "actor-critic step: ", numeric.rows(), " observations, policy gradients ",
+                                     static_cast<index_t>(value_gradients.size()) == n_observations,
+                                 "actor-critic step: ", n_observations, " observations, policy gradients ",
                                  policy_gradients.rows(), " x ", policy_gradients.cols(), " (expected ",
                                  n_policy_outputs, " columns), ", value_gradients.size(), " value gradients");
 }
@@ -96,14 +96,19 @@ template <class Ensemble> class shared_actor_critic {
 
     /// Adds one tree fit on [policy gradients, value gradients] after per-slice clipping.
     void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
-        check_minibatch(numeric, policy_gradients, value_gradients, settings_.n_policy_outputs);
+        check_minibatch(numeric.rows(), policy_gradients, value_gradients, settings_.n_policy_outputs);
         clip_rows(policy_gradients, settings_.max_policy_grad_norm);
         clip_values(value_gradients, settings_.max_value_grad_norm);
-        row_matrix gradients(policy_gradients.rows(), policy_gradients.cols() + 1);
-        gradients.leftCols(policy_gradients.cols()) = policy_gradients;
-        for (index_t i = 0; i < gradients.rows(); ++i)
-            gradients(i, policy_gradients.cols()) = value_gradients[static_cast<std::size_t>(i)];
-        model_.step(numeric, gradients);
+        model_.step(numeric, concatenated(policy_gradients, value_gradients));
+    }
+    /// The same on rows of the cache's observations (a minibatch of the rollout the cache holds).
+    void step(const cache_type& cache, std::span<const std::int32_t> rows, row_matrix policy_gradients,
+              std::vector<float> value_gradients) {
+        check_minibatch(static_cast<index_t>(rows.size()), policy_gradients, value_gradients,
+                        settings_.n_policy_outputs);
+        clip_rows(policy_gradients, settings_.max_policy_grad_norm);
+        clip_values(value_gradients, settings_.max_value_grad_norm);
+        model_.step(cache.outputs, rows, concatenated(policy_gradients, value_gradients));
     }
 
   private:
@@ -117,6 +122,13 @@ template <class Ensemble> class shared_actor_critic {
                             {s.n_policy_outputs, s.n_policy_outputs + 1, s.value_lr}};
         e.n_threads = s.n_threads;
         return e;
+    }
+    static row_matrix concatenated(const row_matrix& policy_gradients, const std::vector<float>& value_gradients) {
+        row_matrix gradients(policy_gradients.rows(), policy_gradients.cols() + 1);
+        gradients.leftCols(policy_gradients.cols()) = policy_gradients;
+        for (index_t i = 0; i < gradients.rows(); ++i)
+            gradients(i, policy_gradients.cols()) = value_gradients[static_cast<std::size_t>(i)];
+        return gradients;
     }
     [[nodiscard]] actor_critic_outputs split(const row_matrix& raw) const {
         const int p = settings_.n_policy_outputs;
@@ -194,13 +206,21 @@ template <class Ensemble> class separate_actor_critic {
 
     /// Adds one tree to each ensemble, each fit on its own clipped gradients.
     void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
-        check_minibatch(numeric, policy_gradients, value_gradients, settings_.n_policy_outputs);
+        check_minibatch(numeric.rows(), policy_gradients, value_gradients, settings_.n_policy_outputs);
         clip_rows(policy_gradients, settings_.max_policy_grad_norm);
         clip_values(value_gradients, settings_.max_value_grad_norm);
         policy_.step(numeric, policy_gradients);
-        const Eigen::Map<const row_matrix> value_matrix(value_gradients.data(),
-                                                        static_cast<index_t>(value_gradients.size()), 1);
-        value_.step(numeric, value_matrix);
+        value_.step(numeric, as_column(value_gradients));
+    }
+    /// The same on rows of the cache's observations (a minibatch of the rollout the cache holds).
+    void step(const cache_type& cache, std::span<const std::int32_t> rows, row_matrix policy_gradients,
+              std::vector<float> value_gradients) {
+        check_minibatch(static_cast<index_t>(rows.size()), policy_gradients, value_gradients,
+                        settings_.n_policy_outputs);
+        clip_rows(policy_gradients, settings_.max_policy_grad_norm);
+        clip_values(value_gradients, settings_.max_value_grad_norm);
+        policy_.step(cache.policy, rows, policy_gradients);
+        value_.step(cache.value, rows, as_column(value_gradients));
     }
 
   private:
@@ -213,6 +233,9 @@ template <class Ensemble> class separate_actor_critic {
         e.learning_rates = {{0, n_outputs, lr}};
         e.n_threads = s.n_threads;
         return e;
+    }
+    static Eigen::Map<const row_matrix> as_column(const std::vector<float>& values) {
+        return {values.data(), static_cast<index_t>(values.size()), 1};
     }
     static std::vector<float> column_of(const row_matrix& raw, index_t column) {
         std::vector<float> out(static_cast<std::size_t>(raw.rows()));

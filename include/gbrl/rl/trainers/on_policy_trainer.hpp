@@ -346,12 +346,10 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
     loss_statistics train_minibatch(typename ActorCritic::cache_type& cache, std::span<const std::int32_t> rows) {
         const auto n = rows.size();
         const actor_critic_outputs outputs = model_.gather(cache, rows);
-        row_matrix observations(static_cast<index_t>(n), rollout_observations_.cols());
         row_matrix actions(static_cast<index_t>(n), rollout_actions_.cols());
         std::vector<double> old_log_probs(n), old_values(n), advantages(n), returns(n);
         for (std::size_t k = 0; k < n; ++k) {
             const auto i = static_cast<std::size_t>(rows[k]);
-            observations.row(static_cast<index_t>(k)) = rollout_observations_.row(rows[k]);
             actions.row(static_cast<index_t>(k)) = rollout_actions_.row(rows[k]);
             old_log_probs[k] = log_probs_[i];
             old_values[k] = values_[i];
@@ -361,7 +359,8 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         if (config_.normalize_advantage && n > 1) normalize(advantages);
         const loss_batch batch{outputs.policy, outputs.value, actions, old_log_probs, old_values, advantages, returns};
         loss_gradients gradients = compute_loss_gradients(loss_, dist_, batch);
-        model_.step(observations, std::move(gradients.policy), std::move(gradients.value));
+        // The observations are the cache's rows: a device backend has them on the device already.
+        model_.step(cache, rows, std::move(gradients.policy), std::move(gradients.value));
         model_.update(cache);
         if constexpr (k_gaussian) {
             const double progress =

@@ -1,0 +1,308 @@
+// gbrl::cuda: greedy trees grown wholly on the device, level by level, with no host round trip per
+// node. Every level runs: the level histograms of its open nodes (growth.cuh: the smaller child of
+// each pair from its samples, the larger by subtraction), one split scan per (feature, node) (gain
+// w_f * score - parent term, the sides' sums as prefix sums over bins in double), the best split
+// of each node (ties to the lower feature, then the lower candidate, as the CPU learner breaks
+// them), and the partition, in which the samples of a node that closes as a leaf leave the level.
+// The result is a record per heap slot (slot 0 the root, slot g's children 2g + 1 and 2g + 2) that
+// comes back in one transfer with the leaves' mean raw gradients; the host lays the tree out in the
+// CPU learner's order (nodes breadth first, leaves numbered as they close).
+
+#include "growth.cuh"
+
+#include <cub/block/block_reduce.cuh>
+#include <cub/block/block_scan.cuh>
+
+#include <cstring>
+#include <vector>
+
+namespace gbrl::cuda_detail {
+
+namespace {
+
+enum node_status : int { k_absent = 0, k_split = 1, k_leaf = 2 };
+
+/// The device's record of the greedy tree being grown: four words per heap slot (status, feature,
+/// candidate, threshold bits), then the leaf values per slot (float bits).
+struct greedy_record {
+    int* words;
+    int n_slots;
+    __device__ int& status(int slot) const { return words[4 * slot]; }
+    __device__ int& feature(int slot) const { return words[4 * slot + 1]; }
+    __device__ int& bin(int slot) const { return words[4 * slot + 2]; }
+    __device__ int& threshold_bits(int slot) const { return words[4 * slot + 3]; }
+};
+std::size_t greedy_record_words(int max_depth, index_t n_outputs) {
+    const std::size_t slots = (std::size_t{2} << max_depth) - 1;
+    return slots * (4 + static_cast<std::size_t>(n_outputs));
+}
+
+__device__ inline double criterion_score(const double* left, const double* right, int n_outputs, bool cosine) {
+    const double score = squared_mean_mass(left, n_outputs) + squared_mean_mass(right, n_outputs);
+    return cosine ? sqrt(score) : score;
+}
+
+/// Block (feature f, node): the node's best candidate of feature f, by gain w_f * score - parent
+/// term among candidates leaving at least min_side samples each side; -1 where none.
+__global__ void node_scan_kernel(level_args a, const int* n_thresholds, const double* weights, bool cosine,
+                                 double min_side, double* best_gain, int* best_bin) {
+    using scan = cub::BlockScan<double, 256>;
+    using reduce = cub::BlockReduce<double, 256>;
+    __shared__ typename scan::TempStorage scan_storage;
+    __shared__ typename reduce::TempStorage reduce_storage;
+    __shared__ double total[k_max_stride];
+    __shared__ double carry[k_max_stride];
+    __shared__ double thread_gain[256];
+    __shared__ int thread_bin[256];
+    const int f = static_cast<int>(blockIdx.x);
+    const int node = static_cast<int>(blockIdx.y);
+    const std::size_t out = static_cast<std::size_t>(node) * a.n_features + f;
+    if (a.counts[node] == 0) { // no such node at this level
+        if (threadIdx.x == 0) {
+            best_gain[out] = -INFINITY;
+            best_bin[out] = -1;
+        }
+        return;
+    }
+    const int per_feature = a.bin_stride * a.stride;
+    const std::size_t per_node = static_cast<std::size_t>(a.n_features) * per_feature;
+    const double* node_hist = a.hist + node * per_node;
+    // The node's [count, sums...] from feature 0's bins, as the CPU learner's node_total.
+    const int bins_of_first = n_thresholds[0] + 1;
+    for (int s = 0; s < a.stride; ++s) {
+        double part = 0;
+        for (int b = static_cast<int>(threadIdx.x); b < bins_of_first; b += 256) part += node_hist[b * a.stride + s];
+        const double sum = reduce(reduce_storage).Sum(part);
+        if (threadIdx.x == 0) {
+            total[s] = sum;
+            carry[s] = 0;
+        }
+        __syncthreads();
+    }
+    const double parent_term =
+        a.level == 0 ? 0.0
+                     : (cosine ? sqrt(squared_mean_mass(total, a.n_outputs)) : squared_mean_mass(total, a.n_outputs));
+    const double weight = weights[f];
+    const int n_candidates = n_thresholds[f];
+    const double* h = node_hist + static_cast<std::size_t>(f) * per_feature;
+    double best = -INFINITY;
+    int best_j = -1;
+    for (int chunk = 0; chunk < n_candidates; chunk += 256) {
+        const int j = chunk + static_cast<int>(threadIdx.x);
+        double left[k_max_stride];
+        for (int s = 0; s < a.stride; ++s) {
+            // An empty bin adds nothing, not even the residue a histogram made by subtraction can
+            // leave in it: its candidate then ties with the one before, and loses to it.
+            const double v = j < n_candidates && h[j * a.stride] != 0.0 ? h[j * a.stride + s] : 0.0;
+            double prefix = 0;
+            double chunk_total = 0;
+            scan(scan_storage).InclusiveSum(v, prefix, chunk_total);
+            __syncthreads();
+            left[s] = carry[s] + prefix;
+            __syncthreads();
+            if (threadIdx.x == 0) carry[s] += chunk_total;
+        }
+        if (j < n_candidates) {
+            double right[k_max_stride];
+            for (int s = 0; s < a.stride; ++s) right[s] = total[s] - left[s];
+            if (left[0] >= min_side && right[0] >= min_side) {
+                const double gain = weight * criterion_score(left, right, a.n_outputs, cosine) - parent_term;
+                if (gain > best) { // a thread's candidates rise, so the lower one keeps a tie
+                    best = gain;
+                    best_j = j;
+                }
+            }
+        }
+        __syncthreads();
+    }
+    thread_gain[threadIdx.x] = best;
+    thread_bin[threadIdx.x] = best_j;
+    __syncthreads();
+    if (threadIdx.x == 0) {
+        double top = -INFINITY;
+        int top_j = -1;
+        for (int t = 0; t < 256; ++t)
+            if (thread_bin[t] >= 0 && (thread_gain[t] > top || (thread_gain[t] == top && thread_bin[t] < top_j))) {
+                top = thread_gain[t];
+                top_j = thread_bin[t];
+            }
+        best_gain[out] = top;
+        best_bin[out] = top_j;
+    }
+}
+
+/// One thread per node of the level: its best feature (ties to the lower one); a split where its
+/// gain is at least 0, else a leaf.
+__global__ void choose_node_splits_kernel(greedy_record record, level_args a, const double* best_gain,
+                                          const int* best_bin, const float* thresholds, int n_bins) {
+    const int node = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
+    if (node >= (1 << a.level)) return;
+    const int slot = (1 << a.level) - 1 + node;
+    if (a.counts[node] == 0) {
+        record.status(slot) = k_absent;
+        return;
+    }
+    double top = -INFINITY;
+    int top_f = -1;
+    for (int f = 0; f < a.n_features; ++f) {
+        const std::size_t k = static_cast<std::size_t>(node) * a.n_features + f;
+        if (best_bin[k] >= 0 && best_gain[k] > top) {
+            top = best_gain[k];
+            top_f = f;
+        }
+    }
+    if (top_f < 0 || !(top >= 0)) {
+        record.status(slot) = k_leaf;
+        return;
+    }
+    const int j = best_bin[static_cast<std::size_t>(node) * a.n_features + top_f];
+    record.status(slot) = k_split;
+    record.feature(slot) = top_f;
+    record.bin(slot) = j;
+    record.threshold_bits(slot) = __float_as_int(thresholds[static_cast<std::size_t>(top_f) * n_bins + j]);
+}
+
+/// Samples of split nodes go to child 2 node + (bin > candidate); those of nodes that closed leave
+/// the level (node_of = -1 - slot). Counts of the next level's nodes.
+__global__ void partition_nodes_kernel(level_args a, greedy_record record, int* next_counts) {
+    extern __shared__ int local_counts[];
+    const int n_children = 2 << a.level;
+    const bool shared = n_children <= 4096;
+    if (shared) {
+        for (int k = static_cast<int>(threadIdx.x); k < n_children; k += blockDim.x) local_counts[k] = 0;
+        __syncthreads();
+    }
+    const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
+    int* node_of = const_cast<int*>(a.node_of);
+    const int node = i < a.rows ? node_of[i] : -1;
+    if (node >= 0) {
+        const int slot = (1 << a.level) - 1 + node;
+        if (record.status(slot) == k_split) {
+            const int f = record.feature(slot);
+            const int child = 2 * node + (a.bins[static_cast<std::size_t>(f) * a.rows + i] > record.bin(slot) ? 1 : 0);
+            node_of[i] = child;
+            atomicAdd(shared ? local_counts + child : next_counts + child, 1);
+        } else {
+            node_of[i] = -1 - slot;
+        }
+    }
+    if (shared) {
+        __syncthreads();
+        for (int k = static_cast<int>(threadIdx.x); k < n_children; k += blockDim.x)
+            if (local_counts[k] > 0) atomicAdd(next_counts + k, local_counts[k]);
+    }
+}
+
+/// The host's layout of the record: the CPU learner's node order and leaf numbering.
+greedy_tree tree_from_record(const std::vector<int>& words, int max_depth, int n_outputs) {
+    const int n_slots = (2 << max_depth) - 1;
+    const float* leaf_values = reinterpret_cast<const float*>(words.data() + 4 * static_cast<std::size_t>(n_slots));
+    std::vector<std::int32_t> id_of(static_cast<std::size_t>(n_slots), -1);
+    greedy_tree tree;
+    tree.nodes.emplace_back();
+    id_of[0] = 0;
+    for (int level = 0; level <= max_depth; ++level)
+        for (int slot = (1 << level) - 1; slot < (2 << level) - 1; ++slot) {
+            const std::int32_t id = id_of[static_cast<std::size_t>(slot)];
+            if (id < 0) continue;
+            const int* w = words.data() + 4 * static_cast<std::size_t>(slot);
+            if (level < max_depth && w[0] == k_split) {
+                const auto left = static_cast<std::int32_t>(tree.nodes.size());
+                greedy_node& inner = tree.nodes[static_cast<std::size_t>(id)];
+                inner.condition.feature = w[1];
+                std::memcpy(&inner.condition.threshold, &w[3], sizeof(float));
+                inner.left = left;
+                tree.nodes.resize(tree.nodes.size() + 2);
+                id_of[static_cast<std::size_t>(2 * slot + 1)] = left;
+                id_of[static_cast<std::size_t>(2 * slot + 2)] = left + 1;
+            } else {
+                greedy_node& leaf = tree.nodes[static_cast<std::size_t>(id)];
+                leaf.leaf = static_cast<std::int32_t>(tree.leaf_values.size() / static_cast<std::size_t>(n_outputs));
+                const float* values = leaf_values + static_cast<std::size_t>(slot) * n_outputs;
+                tree.leaf_values.insert(tree.leaf_values.end(), values, values + n_outputs);
+            }
+        }
+    return tree;
+}
+
+} // namespace
+
+greedy_tree context::grow_greedy(const growth_request& q) {
+    context_impl& c = ensure_impl(impl_);
+    growth_scratch& s = c.growth;
+    const staged_batch batch = stage_batch(c, q);
+    const int rows = batch.rows;
+    const int F = batch.n_features;
+    const int D = batch.n_outputs;
+    const int n_bins = q.n_bins;
+    const int depth = q.max_depth;
+    cudaStream_t stream = c.stream;
+
+    const int bin_stride = n_bins + 1;
+    const int stride = D + 1;
+    const std::size_t per_node = static_cast<std::size_t>(F) * bin_stride * stride;
+    const std::size_t max_nodes = std::size_t{1} << (depth - 1); // of the deepest level with histograms
+    s.hist.reserve(2 * max_nodes * per_node);
+    double* hist_buffers[2] = {s.hist.data(), s.hist.data() + max_nodes * per_node};
+    const int n_slots = (2 << depth) - 1;
+    const std::size_t words = greedy_record_words(depth, D);
+    s.state.reserve(words);
+    GBRL_CUDA_CHECK(cudaMemsetAsync(s.state.data(), 0, words * sizeof(int), stream));
+    const greedy_record record{s.state.data(), n_slots};
+    s.node_of.reserve(static_cast<std::size_t>(rows));
+    GBRL_CUDA_CHECK(cudaMemsetAsync(s.node_of.data(), 0, static_cast<std::size_t>(rows) * sizeof(int), stream));
+    const std::size_t n_leaves = std::size_t{1} << depth;
+    // counts: two levels of node counts (2^depth each), then the leaf counts per slot.
+    s.counts.reserve(2 * n_leaves + static_cast<std::size_t>(n_slots));
+    int* counts[2] = {s.counts.data(), s.counts.data() + n_leaves};
+    int* slot_counts = s.counts.data() + 2 * n_leaves;
+    GBRL_CUDA_CHECK(cudaMemcpyAsync(counts[0], &rows, sizeof(int), cudaMemcpyHostToDevice, stream));
+    s.node_gain.reserve(max_nodes * F);
+    s.node_bin.reserve(max_nodes * F);
+    const double min_side = static_cast<double>(std::max<index_t>(1, q.min_data_in_leaf));
+
+    for (int level = 0; level < depth; ++level) {
+        level_args a{};
+        a.bins = s.bins.data();
+        a.gradients = batch.split_gradients;
+        a.node_of = s.node_of.data();
+        a.counts = counts[level % 2];
+        a.rows = rows;
+        a.n_features = F;
+        a.n_outputs = D;
+        a.stride = stride;
+        a.bin_stride = bin_stride;
+        a.level = level;
+        a.hist = hist_buffers[level % 2];
+        a.parent_hist = hist_buffers[(level + 1) % 2];
+        a.stopped = nullptr;
+        const int n_nodes = 1 << level;
+        enqueue_level_histograms(a, stream);
+        GBRL_CUDA_LAUNCH(node_scan_kernel, dim3(F, n_nodes), k_scan, 0, stream, a, s.n_thresholds.data(),
+                         s.weights.data(), q.criterion == criterion_kind::cosine, min_side, s.node_gain.data(),
+                         s.node_bin.data());
+        GBRL_CUDA_LAUNCH(choose_node_splits_kernel, dim3(blocks_for(n_nodes, 128)), launch_shape{128, 0}, 0, stream,
+                         record, a, s.node_gain.data(), s.node_bin.data(), s.thresholds.data(), n_bins);
+        int* next = counts[(level + 1) % 2];
+        GBRL_CUDA_CHECK(cudaMemsetAsync(next, 0, (std::size_t{2} << level) * sizeof(int), stream));
+        const std::size_t partition_shared = (2 << level) <= 4096 ? (std::size_t{2} << level) * sizeof(int) : 0;
+        GBRL_CUDA_LAUNCH(partition_nodes_kernel, dim3(blocks_for(rows, 256)), k_elementwise, partition_shared, stream,
+                         a, record, next);
+    }
+
+    // Leaves: the nodes still open after the last level are leaves at depth max_depth.
+    enqueue_leaf_values(s.raw_gradients.data(), rows, D, s.node_of.data(), (1 << depth) - 1, n_slots,
+                        s.leaf_sums.reserve(static_cast<std::size_t>(n_slots) * D), slot_counts,
+                        reinterpret_cast<float*>(s.state.data() + 4 * static_cast<std::size_t>(n_slots)), stream);
+    GBRL_CUDA_CHECK(cudaEventRecord(c.events[3], stream));
+    std::vector<int> result(words);
+    GBRL_CUDA_CHECK(
+        cudaMemcpyAsync(result.data(), s.state.data(), words * sizeof(int), cudaMemcpyDeviceToHost, stream));
+    GBRL_CUDA_CHECK(cudaEventRecord(c.events[4], stream));
+    GBRL_CUDA_CHECK(cudaStreamSynchronize(stream));
+    c.timing = {elapsed(c.events[0], c.events[1]), elapsed(c.events[1], c.events[2]), elapsed(c.events[2], c.events[3]),
+                elapsed(c.events[3], c.events[4])};
+    return tree_from_record(result, depth, D);
+}
+
+} // namespace gbrl::cuda_detail

@@ -1,0 +1,280 @@
+// gbrl::cuda: oblivious trees grown wholly on the device. Every level runs, with no host round
+// trip: the level histograms (growth.cuh), the split scan (prefix sums over bins in double, scores
+// of every candidate summed over the level's non-empty nodes in node order), the best-split
+// reduction (ties to the lower feature, then the lower candidate), and the partition. A level that
+// finds no candidate sets a flag that turns the later launches into no-ops. The leaves are the mean
+// raw gradients; the tree comes back in one transfer.
+
+#include "growth.cuh"
+
+#include <cub/block/block_reduce.cuh>
+#include <cub/block/block_scan.cuh>
+
+#include <cstring>
+#include <vector>
+
+namespace gbrl::cuda_detail {
+
+namespace {
+
+/// The device's record of the tree being grown (one int32 array, floats stored as bits).
+struct tree_record {
+    int* words;
+    int max_depth;
+    int n_outputs;
+    __device__ int& stopped() const { return words[0]; }
+    __device__ int& n_levels() const { return words[1]; }
+    __device__ int& feature(int level) const { return words[2 + 2 * level]; }
+    __device__ int& bin(int level) const { return words[3 + 2 * level]; }
+    __device__ int& threshold_bits(int level) const { return words[2 + 2 * max_depth + level]; }
+};
+/// Where the leaf values (float bits, 2^max_depth x D) follow the levels in the record.
+std::size_t record_leaf_offset(int max_depth) { return 2 + 3 * static_cast<std::size_t>(max_depth); }
+std::size_t record_words(int max_depth, index_t n_outputs) {
+    return record_leaf_offset(max_depth) + (std::size_t{1} << max_depth) * n_outputs;
+}
+
+/// One block per feature: every candidate's level score (summed over non-empty nodes in node
+/// order), validity and usefulness, then the feature's best candidate.
+__global__ void level_scan_kernel(level_args a, const int* n_thresholds, const double* weights, int criterion,
+                                  double min_side, double* score_acc, unsigned char* flags, double* best_score,
+                                  int* best_bin) {
+    if (level_stopped(a)) return;
+    using scan = cub::BlockScan<double, 256>;
+    using reduce = cub::BlockReduce<double, 256>;
+    __shared__ typename scan::TempStorage scan_storage;
+    __shared__ typename reduce::TempStorage reduce_storage;
+    __shared__ double total[k_max_stride];
+    __shared__ double carry[k_max_stride];
+    __shared__ double best_scores[256];
+    __shared__ int best_bins[256];
+    const int f = static_cast<int>(blockIdx.x);
+    const int n_candidates = n_thresholds[f]; // bins - 1
+    const int n_bins = n_candidates + 1;
+    const int per_feature = a.bin_stride * a.stride;
+    const std::size_t per_node = static_cast<std::size_t>(a.n_features) * per_feature;
+    double* acc = score_acc + static_cast<std::size_t>(f) * a.bin_stride;
+    unsigned char* flag = flags + static_cast<std::size_t>(f) * a.bin_stride; // bit 0 invalid, bit 1 useful
+    for (int j = static_cast<int>(threadIdx.x); j < n_candidates; j += 256) {
+        acc[j] = 0;
+        flag[j] = 0;
+    }
+    const double weight = weights[f];
+    const int n_nodes = 1 << a.level;
+    for (int node = 0; node < n_nodes; ++node) {
+        if (a.counts[node] == 0) continue;
+        const double* h = a.hist + node * per_node + static_cast<std::size_t>(f) * per_feature;
+        for (int s = 0; s < a.stride; ++s) {
+            double part = 0;
+            for (int b = static_cast<int>(threadIdx.x); b < n_bins; b += 256) part += h[b * a.stride + s];
+            const double sum = reduce(reduce_storage).Sum(part);
+            if (threadIdx.x == 0) {
+                total[s] = sum;
+                carry[s] = 0;
+            }
+            __syncthreads();
+        }
+        for (int chunk = 0; chunk < n_candidates; chunk += 256) {
+            const int j = chunk + static_cast<int>(threadIdx.x);
+            double left[k_max_stride];
+            for (int s = 0; s < a.stride; ++s) {
+                // An empty bin adds nothing, not even the residue a histogram made by subtraction can
+                // leave in it (the CPU's scan skips it), so its candidate repeats the one before.
+                const double v = j < n_candidates && h[j * a.stride] != 0.0 ? h[j * a.stride + s] : 0.0;
+                double prefix = 0;
+                double chunk_total = 0;
+                scan(scan_storage).InclusiveSum(v, prefix, chunk_total);
+                __syncthreads();
+                left[s] = carry[s] + prefix;
+                __syncthreads();
+                if (threadIdx.x == 0) carry[s] += chunk_total;
+            }
+            if (j < n_candidates) {
+                double right[k_max_stride];
+                for (int s = 0; s < a.stride; ++s) right[s] = total[s] - left[s];
+                double score = squared_mean_mass(left, a.n_outputs) + squared_mean_mass(right, a.n_outputs);
+                if (criterion == static_cast<int>(criterion_kind::cosine)) score = sqrt(score);
+                acc[j] += weight * score;
+                unsigned char bits = flag[j];
+                if (left[0] < min_side || right[0] < min_side) bits |= 1;
+                if (left[0] > 0 && right[0] > 0) bits |= 2;
+                flag[j] = bits;
+            }
+            __syncthreads();
+        }
+    }
+    double best = -INFINITY;
+    int best_j = -1;
+    for (int j = static_cast<int>(threadIdx.x); j < n_candidates; j += 256)
+        if (flag[j] == 2 && acc[j] > best) {
+            best = acc[j];
+            best_j = j;
+        }
+    best_scores[threadIdx.x] = best;
+    best_bins[threadIdx.x] = best_j;
+    __syncthreads();
+    if (threadIdx.x == 0) {
+        // Serial in candidate order over the threads' bests: the lowest candidate wins ties.
+        double top = -INFINITY;
+        int top_j = -1;
+        for (int t = 0; t < 256; ++t)
+            if (best_bins[t] >= 0 && (best_scores[t] > top || (best_scores[t] == top && best_bins[t] < top_j))) {
+                top = best_scores[t];
+                top_j = best_bins[t];
+            }
+        best_score[f] = top;
+        best_bin[f] = top_j;
+    }
+}
+
+/// The level's split: the best feature (ties to the lower one); stops growth when none is left.
+__global__ void choose_split_kernel(tree_record record, int level, int n_features, const double* best_score,
+                                    const int* best_bin, const float* thresholds, int n_bins) {
+    if (record.stopped() || threadIdx.x != 0) return;
+    double top = -INFINITY;
+    int top_f = -1;
+    for (int f = 0; f < n_features; ++f)
+        if (best_bin[f] >= 0 && best_score[f] > top) {
+            top = best_score[f];
+            top_f = f;
+        }
+    if (top_f < 0) {
+        record.stopped() = 1;
+        return;
+    }
+    record.feature(level) = top_f;
+    record.bin(level) = best_bin[top_f];
+    record.threshold_bits(level) =
+        __float_as_int(thresholds[static_cast<std::size_t>(top_f) * n_bins + best_bin[top_f]]);
+    record.n_levels() = level + 1;
+}
+
+/// node_of[i] = 2 node_of[i] + (bin > chosen bin); counts of the next level's nodes.
+__global__ void partition_kernel(level_args a, tree_record record, int* next_counts) {
+    if (level_stopped(a)) return;
+    extern __shared__ int local_counts[];
+    const int n_children = 2 << a.level;
+    const bool shared = n_children <= 4096;
+    if (shared) {
+        for (int k = static_cast<int>(threadIdx.x); k < n_children; k += blockDim.x) local_counts[k] = 0;
+        __syncthreads();
+    }
+    const int f = record.feature(a.level);
+    const int j = record.bin(a.level);
+    const int i = static_cast<int>(blockIdx.x * blockDim.x + threadIdx.x);
+    int* node_of = const_cast<int*>(a.node_of);
+    if (i < a.rows) {
+        const int child = 2 * node_of[i] + (a.bins[static_cast<std::size_t>(f) * a.rows + i] > j ? 1 : 0);
+        node_of[i] = child;
+        atomicAdd(shared ? local_counts + child : next_counts + child, 1);
+    }
+    if (shared) {
+        __syncthreads();
+        for (int k = static_cast<int>(threadIdx.x); k < n_children; k += blockDim.x)
+            if (local_counts[k] > 0) atomicAdd(next_counts + k, local_counts[k]);
+    }
+}
+
+} // namespace
+
+bool growth_fits_device(index_t n_numeric, index_t n_outputs, const tree_settings& settings) {
+    const std::size_t nodes = std::size_t{1} << (settings.max_depth - 1);
+    const std::size_t bytes = 2 * nodes * static_cast<std::size_t>(n_numeric) * (settings.n_bins + 1) *
+                              static_cast<std::size_t>(n_outputs + 1) * sizeof(double);
+    return n_outputs + 1 <= k_max_stride && bytes <= k_max_histogram_bytes;
+}
+
+oblivious_tree context::grow_oblivious(const growth_request& q) {
+    context_impl& c = ensure_impl(impl_);
+    growth_scratch& s = c.growth;
+    const staged_batch batch = stage_batch(c, q);
+    const int rows = batch.rows;
+    const int F = batch.n_features;
+    const int D = batch.n_outputs;
+    const float* split = batch.split_gradients;
+    const int n_bins = q.n_bins;
+    const int depth = q.max_depth;
+    cudaStream_t stream = c.stream;
+
+    // Levels.
+    const int bin_stride = n_bins + 1;
+    const int stride = D + 1;
+    const std::size_t per_node = static_cast<std::size_t>(F) * bin_stride * stride;
+    const std::size_t max_nodes = std::size_t{1} << (depth - 1);
+    s.hist.reserve(2 * max_nodes * per_node);
+    double* hist_buffers[2] = {s.hist.data(), s.hist.data() + max_nodes * per_node};
+    const std::size_t words = record_words(depth, D);
+    s.state.reserve(words);
+    GBRL_CUDA_CHECK(cudaMemsetAsync(s.state.data(), 0, words * sizeof(int), stream));
+    s.node_of.reserve(static_cast<std::size_t>(rows));
+    GBRL_CUDA_CHECK(cudaMemsetAsync(s.node_of.data(), 0, static_cast<std::size_t>(rows) * sizeof(int), stream));
+    const std::size_t n_leaves = std::size_t{1} << depth;
+    // counts: two levels of node counts (2^depth each), then the leaf counts.
+    s.counts.reserve(3 * n_leaves);
+    int* counts[2] = {s.counts.data(), s.counts.data() + n_leaves};
+    int* leaf_counts = s.counts.data() + 2 * n_leaves;
+    GBRL_CUDA_CHECK(cudaMemcpyAsync(counts[0], &rows, sizeof(int), cudaMemcpyHostToDevice, stream));
+    s.level_score.reserve(static_cast<std::size_t>(F) * bin_stride + F);
+    double* score_acc = s.level_score.data();
+    double* best_score = s.level_score.data() + static_cast<std::size_t>(F) * bin_stride;
+    s.samples.reserve(static_cast<std::size_t>(F) + 1 + F); // (quantile offsets first)
+    int* best_bin = s.samples.data() + F + 1;
+    s.sort_temp.reserve(static_cast<std::size_t>(F) * bin_stride, false);
+    device_buffer<unsigned char>& flags = s.sort_temp; // free after the sort
+    tree_record record{s.state.data(), depth, D};
+
+    for (int level = 0; level < depth; ++level) {
+        level_args a{};
+        a.bins = s.bins.data();
+        a.gradients = split;
+        a.node_of = s.node_of.data();
+        a.counts = counts[level % 2];
+        a.rows = rows;
+        a.n_features = F;
+        a.n_outputs = D;
+        a.stride = stride;
+        a.bin_stride = bin_stride;
+        a.level = level;
+        a.hist = hist_buffers[level % 2];
+        a.parent_hist = hist_buffers[(level + 1) % 2];
+        a.stopped = s.state.data(); // tree_record word 0
+        enqueue_level_histograms(a, stream);
+        GBRL_CUDA_LAUNCH(level_scan_kernel, dim3(F), k_scan, 0, stream, a, s.n_thresholds.data(), s.weights.data(),
+                         static_cast<int>(q.criterion), static_cast<double>(q.min_data_in_leaf), score_acc,
+                         flags.data(), best_score, best_bin);
+        GBRL_CUDA_LAUNCH(choose_split_kernel, dim3(1), launch_shape{32, 0}, 0, stream, record, level, F, best_score,
+                         best_bin, s.thresholds.data(), n_bins);
+        int* next = counts[(level + 1) % 2];
+        GBRL_CUDA_CHECK(cudaMemsetAsync(next, 0, (std::size_t{2} << level) * sizeof(int), stream));
+        const std::size_t partition_shared = (2 << level) <= 4096 ? (std::size_t{2} << level) * sizeof(int) : 0;
+        GBRL_CUDA_LAUNCH(partition_kernel, dim3(blocks_for(rows, 256)), k_elementwise, partition_shared, stream, a,
+                         record, next);
+    }
+
+    // Leaves (written as float bits into the record, so that one transfer brings the tree back).
+    enqueue_leaf_values(s.raw_gradients.data(), rows, D, s.node_of.data(), 0, static_cast<int>(n_leaves),
+                        s.leaf_sums.reserve(n_leaves * D), leaf_counts,
+                        reinterpret_cast<float*>(s.state.data() + record_leaf_offset(depth)), stream);
+    GBRL_CUDA_CHECK(cudaEventRecord(c.events[3], stream));
+    std::vector<int> result(words);
+    GBRL_CUDA_CHECK(
+        cudaMemcpyAsync(result.data(), s.state.data(), words * sizeof(int), cudaMemcpyDeviceToHost, stream));
+    GBRL_CUDA_CHECK(cudaEventRecord(c.events[4], stream));
+    GBRL_CUDA_CHECK(cudaStreamSynchronize(stream));
+    c.timing = {elapsed(c.events[0], c.events[1]), elapsed(c.events[1], c.events[2]), elapsed(c.events[2], c.events[3]),
+                elapsed(c.events[3], c.events[4])};
+
+    oblivious_tree tree;
+    const int levels = result[1];
+    for (int l = 0; l < levels; ++l) {
+        split_condition condition;
+        condition.feature = result[2 + 2 * l];
+        std::memcpy(&condition.threshold, &result[2 + 2 * depth + l], sizeof(float));
+        tree.levels.push_back(condition);
+    }
+    const std::size_t n_values = (std::size_t{1} << levels) * D;
+    tree.leaf_values.resize(n_values);
+    std::memcpy(tree.leaf_values.data(), &result[record_leaf_offset(depth)], n_values * sizeof(float));
+    return tree;
+}
+} // namespace gbrl::cuda_detail
