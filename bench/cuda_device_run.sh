@@ -2,7 +2,7 @@
 # One call on the GPU machine (issue 5): unpack the header-only dependencies carried from the
 # development machine, build the CUDA library, its tests, gbrl_train and the CUDA benchmark, run
 # the GPU tests, compute-sanitizer (memcheck, racecheck) and the benchmarks. Stages are picked by
-# the arguments: tests, sanitize, bench, ppo. Logs go to $OUT.
+# the arguments: tests, sanitize, bench, profile (ncu, per kernel), ppo. Logs go to $OUT.
 #
 # The device machine has no package registry: make the dependency archive here first and carry it
 #   tar -czf build/device-deps/deps.tar.gz /usr/include/eigen3 /usr/share/eigen3 /usr/include/nlohmann \
@@ -17,7 +17,7 @@ stages=" $* "
 tar -xzf build/device-deps/deps.tar.gz -C / 2>/dev/null
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm --format=csv 
 targets="gbrl_cuda_tests"
-[[ $stages == *" bench "* || $stages == *" ppo "* ]] && targets="$targets gbrl_bench_cuda gbrl_train"
+[[ $stages == *" bench "* || $stages == *" ppo "* || $stages == *" profile "* ]] && targets="$targets gbrl_bench_cuda gbrl_train"
 cmake -S . -B build/dev -DCMAKE_BUILD_TYPE=Release -DGBRL_INSTALL=OFF > /tmp/configure.log 2>&1 || { tail -30 /tmp/configure.log; exit 1; }
 grep "gbrl:" /tmp/configure.log
 cmake --build build/dev -j16 --target $targets > /tmp/build.log 2>&1 || { grep -E "error" /tmp/build.log | head -40; exit 1; }
@@ -27,6 +27,12 @@ if [[ $stages == *" tests "* ]]; then
 fi
 if [[ $stages == *" bench "* ]]; then
   timeout 200 build/dev/bench/gbrl_bench_cuda --out "$OUT/cuda.json" 2>&1 | tee "$OUT/bench.log" | tail -40
+fi
+if [[ $stages == *" profile "* ]]; then
+  # Per-kernel device time of tree growth (ncu replays each kernel; clocks left as they are).
+  timeout 240 ncu --clock-control none --section SpeedOfLight --print-summary per-kernel \
+    build/dev/bench/gbrl_bench_cuda --profile > "$OUT/profile.log" 2>&1
+  echo "ncu rc=$?"; grep -E "^  [a-z_:<>, ]+\(|Duration|Memory Throughput|Compute \(SM\)" "$OUT/profile.log" | head -120
 fi
 if [[ $stages == *" ppo "* ]]; then
   for device in cuda cpu; do

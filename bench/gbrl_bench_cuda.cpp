@@ -101,11 +101,33 @@ int main(int argc, char** argv) {
     std::string out = "cuda.json";
     bool quick = false;
     app.add_option("--out", out, "results (JSON)");
+    bool profile = false;
     app.add_flag("--quick", quick, "small sizes, a smoke test");
+    app.add_flag("--profile", profile,
+                 "only grow a few trees (oblivious cosine, greedy l2; N = 65536 rows of a cache) for a profiler");
     CLI11_PARSE(app, argc, argv);
     if (!gbrl::cuda_detail::device_available()) {
         std::fprintf(stderr, "gbrl_bench_cuda: %s\n", gbrl::cuda_detail::device_description().c_str());
         return 2;
+    }
+    if (profile) {
+        gbrl::rng random(7);
+        const index_t n = 65536;
+        const row_matrix x = gaussian(random, n, 64);
+        const row_matrix g = gaussian(random, n, 3);
+        std::vector<std::int32_t> all_rows(static_cast<std::size_t>(n));
+        for (std::size_t k = 0; k < all_rows.size(); ++k) all_rows[k] = static_cast<std::int32_t>(k);
+        ensemble_of<gbrl::oblivious<gbrl::cosine>, gbrl::cuda> oblivious(fit_settings(4, 64));
+        ensemble_of<gbrl::greedy<gbrl::l2>, gbrl::cuda> greedy(fit_settings(4, 64));
+        const gbrl::prediction_cache oblivious_cache = oblivious.make_cache(x);
+        const gbrl::prediction_cache greedy_cache = greedy.make_cache(x);
+        for (int k = 0; k < 3; ++k) {
+            oblivious.step(oblivious_cache, all_rows, g);
+            greedy.step(greedy_cache, all_rows, g);
+        }
+        std::printf("grew %lld + %lld trees\n", static_cast<long long>(oblivious.n_trees()),
+                    static_cast<long long>(greedy.n_trees()));
+        return 0;
     }
     nlohmann::json results;
     results["device"] = gbrl::cuda_detail::device_description();
