@@ -13,6 +13,28 @@
 
 namespace gbrl {
 
+namespace detail {
+/// Whether every entry of a rows x cols float matrix (row stride in floats) is finite. A float is NaN
+/// or infinite exactly when its exponent bits are all ones; or-ing that test over the matrix is a
+/// loop the compiler vectorises.
+inline bool all_finite(const float* data, index_t rows, index_t cols, index_t stride) {
+    if (stride == cols) { // contiguous: one long row, so that narrow matrices vectorise too
+        cols *= rows;
+        rows = 1;
+    }
+    std::uint32_t non_finite = 0;
+    for (index_t i = 0; i < rows; ++i) {
+        const float* row = data + i * stride;
+        for (index_t f = 0; f < cols; ++f) {
+            std::uint32_t bits = 0;
+            std::memcpy(&bits, row + f, sizeof bits);
+            non_finite |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+        }
+    }
+    return non_finite == 0;
+}
+} // namespace detail
+
 /// Where a feature index points: [0, n_numeric) are numeric columns, [n_numeric, n_numeric +
 /// n_categorical) categorical ones. Trees and feature weights use this single index space.
 class feature_view {
@@ -73,20 +95,9 @@ class feature_view {
     }
 
   private:
-    /// A float is NaN or infinite exactly when its exponent bits are all ones. Or-ing that test over
-    /// the batch is a loop the compiler vectorises; only a batch that fails is searched value by value
-    /// for the message.
+    /// Only a batch that fails the fast test is searched value by value for the message.
     [[nodiscard]] bool all_numeric_finite() const {
-        std::uint32_t non_finite = 0;
-        for (index_t i = 0; i < rows_; ++i) {
-            const float* row = numeric_row(i);
-            for (index_t f = 0; f < n_numeric_; ++f) {
-                std::uint32_t bits = 0;
-                std::memcpy(&bits, row + f, sizeof bits);
-                non_finite |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
-            }
-        }
-        return non_finite == 0;
+        return detail::all_finite(numeric_, rows_, n_numeric_, numeric_stride_);
     }
 
     const float* numeric_;
@@ -104,6 +115,7 @@ namespace detail {
 inline void require_finite_matrix(const matrix_cref& values, index_t rows, index_t cols, const char* what) {
     detail::require<shape_error>(values.rows() == rows && values.cols() == cols, what, " has shape ", values.rows(),
                                  " x ", values.cols(), ", expected ", rows, " x ", cols);
+    if (all_finite(values.data(), values.rows(), values.cols(), values.outerStride())) return;
     for (index_t i = 0; i < values.rows(); ++i)
         for (index_t d = 0; d < values.cols(); ++d)
             detail::require(std::isfinite(values(i, d)), what, " at row ", i, ", column ", d, " is ", values(i, d));

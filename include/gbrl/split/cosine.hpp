@@ -4,6 +4,7 @@
 #include "gbrl/split/criterion.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <string_view>
 
 namespace gbrl {
@@ -15,7 +16,16 @@ namespace gbrl {
 struct cosine {
     static constexpr std::string_view name = "cosine";
 
-    static void prepare(const matrix_cref& raw, row_matrix& prepared) { prepared = raw; }
+    static void prepare(const matrix_cref& raw, row_matrix& prepared) {
+        if (raw.outerStride() != raw.cols()) {
+            prepared = raw;
+            return;
+        }
+        // Contiguous rows: one block copy (Eigen copies a strided Ref entry by entry).
+        prepared.resize(raw.rows(), raw.cols());
+        if (raw.size() > 0)
+            std::memcpy(prepared.data(), raw.data(), static_cast<std::size_t>(raw.size()) * sizeof(float));
+    }
 
     static double score(const double* left, const double* right, index_t n_outputs) {
         return std::sqrt(detail::squared_mean_mass(left, n_outputs) + detail::squared_mean_mass(right, n_outputs));
