@@ -10,9 +10,6 @@
 
 #include "growth.cuh"
 
-#include <cub/block/block_reduce.cuh>
-#include <cub/block/block_scan.cuh>
-
 #include <cstring>
 #include <vector>
 
@@ -37,23 +34,16 @@ std::size_t greedy_record_words(int max_depth, index_t n_outputs) {
     return slots * (4 + static_cast<std::size_t>(n_outputs));
 }
 
-__device__ inline double criterion_score(const double* left, const double* right, int n_outputs, bool cosine) {
-    const double score = squared_mean_mass(left, n_outputs) + squared_mean_mass(right, n_outputs);
-    return cosine ? sqrt(score) : score;
-}
-
 /// Block (feature f, node): the node's best candidate of feature f, by gain w_f * score - parent
 /// term among candidates leaving at least min_side samples each side; -1 where none.
 __global__ void node_scan_kernel(level_args a, const int* n_thresholds, const double* weights, bool cosine,
                                  double min_side, double* best_gain, int* best_bin) {
-    using scan = cub::BlockScan<double, 256>;
-    using reduce = cub::BlockReduce<double, 256>;
-    __shared__ typename scan::TempStorage scan_storage;
-    __shared__ typename reduce::TempStorage reduce_storage;
+    __shared__ block_scan::TempStorage scan_storage;
+    __shared__ block_reduce::TempStorage reduce_storage;
     __shared__ double total[k_max_stride];
     __shared__ double carry[k_max_stride];
-    __shared__ double thread_gain[256];
-    __shared__ int thread_bin[256];
+    __shared__ double thread_gain[k_scan_threads];
+    __shared__ int thread_bin[k_scan_threads];
     const int f = static_cast<int>(blockIdx.x);
     const int node = static_cast<int>(blockIdx.y);
     const std::size_t out = static_cast<std::size_t>(node) * a.n_features + f;
@@ -68,17 +58,7 @@ __global__ void node_scan_kernel(level_args a, const int* n_thresholds, const do
     const std::size_t per_node = static_cast<std::size_t>(a.n_features) * per_feature;
     const double* node_hist = a.hist + node * per_node;
     // The node's [count, sums...] from feature 0's bins, as the CPU learner's node_total.
-    const int bins_of_first = n_thresholds[0] + 1;
-    for (int s = 0; s < a.stride; ++s) {
-        double part = 0;
-        for (int b = static_cast<int>(threadIdx.x); b < bins_of_first; b += 256) part += node_hist[b * a.stride + s];
-        const double sum = reduce(reduce_storage).Sum(part);
-        if (threadIdx.x == 0) {
-            total[s] = sum;
-            carry[s] = 0;
-        }
-        __syncthreads();
-    }
+    block_totals(node_hist, n_thresholds[0] + 1, a.stride, reduce_storage, total, carry);
     const double parent_term =
         a.level == 0 ? 0.0
                      : (cosine ? sqrt(squared_mean_mass(total, a.n_outputs)) : squared_mean_mass(total, a.n_outputs));
@@ -87,21 +67,10 @@ __global__ void node_scan_kernel(level_args a, const int* n_thresholds, const do
     const double* h = node_hist + static_cast<std::size_t>(f) * per_feature;
     double best = -INFINITY;
     int best_j = -1;
-    for (int chunk = 0; chunk < n_candidates; chunk += 256) {
+    for (int chunk = 0; chunk < n_candidates; chunk += k_scan_threads) {
         const int j = chunk + static_cast<int>(threadIdx.x);
         double left[k_max_stride];
-        for (int s = 0; s < a.stride; ++s) {
-            // An empty bin adds nothing, not even the residue a histogram made by subtraction can
-            // leave in it: its candidate then ties with the one before, and loses to it.
-            const double v = j < n_candidates && h[j * a.stride] != 0.0 ? h[j * a.stride + s] : 0.0;
-            double prefix = 0;
-            double chunk_total = 0;
-            scan(scan_storage).InclusiveSum(v, prefix, chunk_total);
-            __syncthreads();
-            left[s] = carry[s] + prefix;
-            __syncthreads();
-            if (threadIdx.x == 0) carry[s] += chunk_total;
-        }
+        block_left_sides(h, j, n_candidates, a.stride, scan_storage, carry, left);
         if (j < n_candidates) {
             double right[k_max_stride];
             for (int s = 0; s < a.stride; ++s) right[s] = total[s] - left[s];
@@ -115,20 +84,7 @@ __global__ void node_scan_kernel(level_args a, const int* n_thresholds, const do
         }
         __syncthreads();
     }
-    thread_gain[threadIdx.x] = best;
-    thread_bin[threadIdx.x] = best_j;
-    __syncthreads();
-    if (threadIdx.x == 0) {
-        double top = -INFINITY;
-        int top_j = -1;
-        for (int t = 0; t < 256; ++t)
-            if (thread_bin[t] >= 0 && (thread_gain[t] > top || (thread_gain[t] == top && thread_bin[t] < top_j))) {
-                top = thread_gain[t];
-                top_j = thread_bin[t];
-            }
-        best_gain[out] = top;
-        best_bin[out] = top_j;
-    }
+    block_best(best, best_j, thread_gain, thread_bin, best_gain + out, best_bin + out);
 }
 
 /// One thread per node of the level: its best feature (ties to the lower one); a split where its
@@ -238,44 +194,19 @@ greedy_tree context::grow_greedy(const growth_request& q) {
     const int depth = q.max_depth;
     cudaStream_t stream = c.stream;
 
-    const int bin_stride = n_bins + 1;
-    const int stride = D + 1;
-    const std::size_t per_node = static_cast<std::size_t>(F) * bin_stride * stride;
-    const std::size_t max_nodes = std::size_t{1} << (depth - 1); // of the deepest level with histograms
-    s.hist.reserve(2 * max_nodes * per_node);
-    double* hist_buffers[2] = {s.hist.data(), s.hist.data() + max_nodes * per_node};
     const int n_slots = (2 << depth) - 1;
     const std::size_t words = greedy_record_words(depth, D);
-    s.state.reserve(words);
-    GBRL_CUDA_CHECK(cudaMemsetAsync(s.state.data(), 0, words * sizeof(int), stream));
+    const tree_buffers buffers =
+        prepare_tree_buffers(c, batch, n_bins, depth, words, static_cast<std::size_t>(n_slots));
     const greedy_record record{s.state.data(), n_slots};
-    s.node_of.reserve(static_cast<std::size_t>(rows));
-    GBRL_CUDA_CHECK(cudaMemsetAsync(s.node_of.data(), 0, static_cast<std::size_t>(rows) * sizeof(int), stream));
-    const std::size_t n_leaves = std::size_t{1} << depth;
-    // counts: two levels of node counts (2^depth each), then the leaf counts per slot.
-    s.counts.reserve(2 * n_leaves + static_cast<std::size_t>(n_slots));
-    int* counts[2] = {s.counts.data(), s.counts.data() + n_leaves};
-    int* slot_counts = s.counts.data() + 2 * n_leaves;
-    GBRL_CUDA_CHECK(cudaMemcpyAsync(counts[0], &rows, sizeof(int), cudaMemcpyHostToDevice, stream));
+    const std::size_t max_nodes = std::size_t{1} << (depth - 1); // of the deepest level with histograms
     s.node_gain.reserve(max_nodes * F);
     s.node_bin.reserve(max_nodes * F);
     const double min_side = static_cast<double>(std::max<index_t>(1, q.min_data_in_leaf));
 
+    level_args first = level_arguments(s, batch, n_bins);
     for (int level = 0; level < depth; ++level) {
-        level_args a{};
-        a.bins = s.bins.data();
-        a.gradients = batch.split_gradients;
-        a.node_of = s.node_of.data();
-        a.counts = counts[level % 2];
-        a.rows = rows;
-        a.n_features = F;
-        a.n_outputs = D;
-        a.stride = stride;
-        a.bin_stride = bin_stride;
-        a.level = level;
-        a.hist = hist_buffers[level % 2];
-        a.parent_hist = hist_buffers[(level + 1) % 2];
-        a.stopped = nullptr;
+        const level_args a = arguments_at(first, buffers, level);
         const int n_nodes = 1 << level;
         enqueue_level_histograms(a, stream);
         GBRL_CUDA_LAUNCH(node_scan_kernel, dim3(F, n_nodes), k_scan, 0, stream, a, s.n_thresholds.data(),
@@ -283,25 +214,16 @@ greedy_tree context::grow_greedy(const growth_request& q) {
                          s.node_bin.data());
         GBRL_CUDA_LAUNCH(choose_node_splits_kernel, dim3(blocks_for(n_nodes, 128)), launch_shape{128, 0}, 0, stream,
                          record, a, s.node_gain.data(), s.node_bin.data(), s.thresholds.data(), n_bins);
-        int* next = counts[(level + 1) % 2];
-        GBRL_CUDA_CHECK(cudaMemsetAsync(next, 0, (std::size_t{2} << level) * sizeof(int), stream));
-        const std::size_t partition_shared = (2 << level) <= 4096 ? (std::size_t{2} << level) * sizeof(int) : 0;
-        GBRL_CUDA_LAUNCH(partition_nodes_kernel, dim3(blocks_for(rows, 256)), k_elementwise, partition_shared, stream,
-                         a, record, next);
+        const next_level next = clear_next_level(buffers, level, stream);
+        GBRL_CUDA_LAUNCH(partition_nodes_kernel, dim3(blocks_for(rows, 256)), k_elementwise,
+                         next.partition_shared_bytes, stream, a, record, next.counts);
     }
 
     // Leaves: the nodes still open after the last level are leaves at depth max_depth.
     enqueue_leaf_values(s.raw_gradients.data(), rows, D, s.node_of.data(), (1 << depth) - 1, n_slots,
-                        s.leaf_sums.reserve(static_cast<std::size_t>(n_slots) * D), slot_counts,
+                        s.leaf_sums.reserve(static_cast<std::size_t>(n_slots) * D), buffers.leaf_counts,
                         reinterpret_cast<float*>(s.state.data() + 4 * static_cast<std::size_t>(n_slots)), stream);
-    GBRL_CUDA_CHECK(cudaEventRecord(c.events[3], stream));
-    std::vector<int> result(words);
-    GBRL_CUDA_CHECK(
-        cudaMemcpyAsync(result.data(), s.state.data(), words * sizeof(int), cudaMemcpyDeviceToHost, stream));
-    GBRL_CUDA_CHECK(cudaEventRecord(c.events[4], stream));
-    GBRL_CUDA_CHECK(cudaStreamSynchronize(stream));
-    c.timing = {elapsed(c.events[0], c.events[1]), elapsed(c.events[1], c.events[2]), elapsed(c.events[2], c.events[3]),
-                elapsed(c.events[3], c.events[4])};
+    const std::vector<int> result = download_record(c, words);
     return tree_from_record(result, depth, D);
 }
 

@@ -7,9 +7,6 @@
 
 #include "growth.cuh"
 
-#include <cub/block/block_reduce.cuh>
-#include <cub/block/block_scan.cuh>
-
 #include <cstring>
 #include <vector>
 
@@ -36,18 +33,16 @@ std::size_t record_words(int max_depth, index_t n_outputs) {
 
 /// One block per feature: every candidate's level score (summed over non-empty nodes in node
 /// order), validity and usefulness, then the feature's best candidate.
-__global__ void level_scan_kernel(level_args a, const int* n_thresholds, const double* weights, int criterion,
+__global__ void level_scan_kernel(level_args a, const int* n_thresholds, const double* weights, bool cosine,
                                   double min_side, double* score_acc, unsigned char* flags, double* best_score,
                                   int* best_bin) {
     if (level_stopped(a)) return;
-    using scan = cub::BlockScan<double, 256>;
-    using reduce = cub::BlockReduce<double, 256>;
-    __shared__ typename scan::TempStorage scan_storage;
-    __shared__ typename reduce::TempStorage reduce_storage;
+    __shared__ block_scan::TempStorage scan_storage;
+    __shared__ block_reduce::TempStorage reduce_storage;
     __shared__ double total[k_max_stride];
     __shared__ double carry[k_max_stride];
-    __shared__ double best_scores[256];
-    __shared__ int best_bins[256];
+    __shared__ double best_scores[k_scan_threads];
+    __shared__ int best_bins[k_scan_threads];
     const int f = static_cast<int>(blockIdx.x);
     const int n_candidates = n_thresholds[f]; // bins - 1
     const int n_bins = n_candidates + 1;
@@ -55,7 +50,7 @@ __global__ void level_scan_kernel(level_args a, const int* n_thresholds, const d
     const std::size_t per_node = static_cast<std::size_t>(a.n_features) * per_feature;
     double* acc = score_acc + static_cast<std::size_t>(f) * a.bin_stride;
     unsigned char* flag = flags + static_cast<std::size_t>(f) * a.bin_stride; // bit 0 invalid, bit 1 useful
-    for (int j = static_cast<int>(threadIdx.x); j < n_candidates; j += 256) {
+    for (int j = static_cast<int>(threadIdx.x); j < n_candidates; j += k_scan_threads) {
         acc[j] = 0;
         flag[j] = 0;
     }
@@ -64,37 +59,15 @@ __global__ void level_scan_kernel(level_args a, const int* n_thresholds, const d
     for (int node = 0; node < n_nodes; ++node) {
         if (a.counts[node] == 0) continue;
         const double* h = a.hist + node * per_node + static_cast<std::size_t>(f) * per_feature;
-        for (int s = 0; s < a.stride; ++s) {
-            double part = 0;
-            for (int b = static_cast<int>(threadIdx.x); b < n_bins; b += 256) part += h[b * a.stride + s];
-            const double sum = reduce(reduce_storage).Sum(part);
-            if (threadIdx.x == 0) {
-                total[s] = sum;
-                carry[s] = 0;
-            }
-            __syncthreads();
-        }
-        for (int chunk = 0; chunk < n_candidates; chunk += 256) {
+        block_totals(h, n_bins, a.stride, reduce_storage, total, carry);
+        for (int chunk = 0; chunk < n_candidates; chunk += k_scan_threads) {
             const int j = chunk + static_cast<int>(threadIdx.x);
             double left[k_max_stride];
-            for (int s = 0; s < a.stride; ++s) {
-                // An empty bin adds nothing, not even the residue a histogram made by subtraction can
-                // leave in it (the CPU's scan skips it), so its candidate repeats the one before.
-                const double v = j < n_candidates && h[j * a.stride] != 0.0 ? h[j * a.stride + s] : 0.0;
-                double prefix = 0;
-                double chunk_total = 0;
-                scan(scan_storage).InclusiveSum(v, prefix, chunk_total);
-                __syncthreads();
-                left[s] = carry[s] + prefix;
-                __syncthreads();
-                if (threadIdx.x == 0) carry[s] += chunk_total;
-            }
+            block_left_sides(h, j, n_candidates, a.stride, scan_storage, carry, left);
             if (j < n_candidates) {
                 double right[k_max_stride];
                 for (int s = 0; s < a.stride; ++s) right[s] = total[s] - left[s];
-                double score = squared_mean_mass(left, a.n_outputs) + squared_mean_mass(right, a.n_outputs);
-                if (criterion == static_cast<int>(criterion_kind::cosine)) score = sqrt(score);
-                acc[j] += weight * score;
+                acc[j] += weight * criterion_score(left, right, a.n_outputs, cosine);
                 unsigned char bits = flag[j];
                 if (left[0] < min_side || right[0] < min_side) bits |= 1;
                 if (left[0] > 0 && right[0] > 0) bits |= 2;
@@ -105,26 +78,12 @@ __global__ void level_scan_kernel(level_args a, const int* n_thresholds, const d
     }
     double best = -INFINITY;
     int best_j = -1;
-    for (int j = static_cast<int>(threadIdx.x); j < n_candidates; j += 256)
+    for (int j = static_cast<int>(threadIdx.x); j < n_candidates; j += k_scan_threads)
         if (flag[j] == 2 && acc[j] > best) {
             best = acc[j];
             best_j = j;
         }
-    best_scores[threadIdx.x] = best;
-    best_bins[threadIdx.x] = best_j;
-    __syncthreads();
-    if (threadIdx.x == 0) {
-        // Serial in candidate order over the threads' bests: the lowest candidate wins ties.
-        double top = -INFINITY;
-        int top_j = -1;
-        for (int t = 0; t < 256; ++t)
-            if (best_bins[t] >= 0 && (best_scores[t] > top || (best_scores[t] == top && best_bins[t] < top_j))) {
-                top = best_scores[t];
-                top_j = best_bins[t];
-            }
-        best_score[f] = top;
-        best_bin[f] = top_j;
-    }
+    block_best(best, best_j, best_scores, best_bins, best_score + f, best_bin + f);
 }
 
 /// The level's split: the best feature (ties to the lower one); stops growth when none is left.
@@ -191,29 +150,15 @@ oblivious_tree context::grow_oblivious(const growth_request& q) {
     const int rows = batch.rows;
     const int F = batch.n_features;
     const int D = batch.n_outputs;
-    const float* split = batch.split_gradients;
     const int n_bins = q.n_bins;
     const int depth = q.max_depth;
     cudaStream_t stream = c.stream;
 
     // Levels.
     const int bin_stride = n_bins + 1;
-    const int stride = D + 1;
-    const std::size_t per_node = static_cast<std::size_t>(F) * bin_stride * stride;
-    const std::size_t max_nodes = std::size_t{1} << (depth - 1);
-    s.hist.reserve(2 * max_nodes * per_node);
-    double* hist_buffers[2] = {s.hist.data(), s.hist.data() + max_nodes * per_node};
     const std::size_t words = record_words(depth, D);
-    s.state.reserve(words);
-    GBRL_CUDA_CHECK(cudaMemsetAsync(s.state.data(), 0, words * sizeof(int), stream));
-    s.node_of.reserve(static_cast<std::size_t>(rows));
-    GBRL_CUDA_CHECK(cudaMemsetAsync(s.node_of.data(), 0, static_cast<std::size_t>(rows) * sizeof(int), stream));
     const std::size_t n_leaves = std::size_t{1} << depth;
-    // counts: two levels of node counts (2^depth each), then the leaf counts.
-    s.counts.reserve(3 * n_leaves);
-    int* counts[2] = {s.counts.data(), s.counts.data() + n_leaves};
-    int* leaf_counts = s.counts.data() + 2 * n_leaves;
-    GBRL_CUDA_CHECK(cudaMemcpyAsync(counts[0], &rows, sizeof(int), cudaMemcpyHostToDevice, stream));
+    const tree_buffers buffers = prepare_tree_buffers(c, batch, n_bins, depth, words, n_leaves);
     s.level_score.reserve(static_cast<std::size_t>(F) * bin_stride + F);
     double* score_acc = s.level_score.data();
     double* best_score = s.level_score.data() + static_cast<std::size_t>(F) * bin_stride;
@@ -223,46 +168,26 @@ oblivious_tree context::grow_oblivious(const growth_request& q) {
     device_buffer<unsigned char>& flags = s.sort_temp; // free after the sort
     tree_record record{s.state.data(), depth, D};
 
+    level_args first = level_arguments(s, batch, n_bins);
+    first.stopped = s.state.data(); // tree_record word 0
     for (int level = 0; level < depth; ++level) {
-        level_args a{};
-        a.bins = s.bins.data();
-        a.gradients = split;
-        a.node_of = s.node_of.data();
-        a.counts = counts[level % 2];
-        a.rows = rows;
-        a.n_features = F;
-        a.n_outputs = D;
-        a.stride = stride;
-        a.bin_stride = bin_stride;
-        a.level = level;
-        a.hist = hist_buffers[level % 2];
-        a.parent_hist = hist_buffers[(level + 1) % 2];
-        a.stopped = s.state.data(); // tree_record word 0
+        const level_args a = arguments_at(first, buffers, level);
         enqueue_level_histograms(a, stream);
         GBRL_CUDA_LAUNCH(level_scan_kernel, dim3(F), k_scan, 0, stream, a, s.n_thresholds.data(), s.weights.data(),
-                         static_cast<int>(q.criterion), static_cast<double>(q.min_data_in_leaf), score_acc,
+                         q.criterion == criterion_kind::cosine, static_cast<double>(q.min_data_in_leaf), score_acc,
                          flags.data(), best_score, best_bin);
         GBRL_CUDA_LAUNCH(choose_split_kernel, dim3(1), launch_shape{32, 0}, 0, stream, record, level, F, best_score,
                          best_bin, s.thresholds.data(), n_bins);
-        int* next = counts[(level + 1) % 2];
-        GBRL_CUDA_CHECK(cudaMemsetAsync(next, 0, (std::size_t{2} << level) * sizeof(int), stream));
-        const std::size_t partition_shared = (2 << level) <= 4096 ? (std::size_t{2} << level) * sizeof(int) : 0;
-        GBRL_CUDA_LAUNCH(partition_kernel, dim3(blocks_for(rows, 256)), k_elementwise, partition_shared, stream, a,
-                         record, next);
+        const next_level next = clear_next_level(buffers, level, stream);
+        GBRL_CUDA_LAUNCH(partition_kernel, dim3(blocks_for(rows, 256)), k_elementwise, next.partition_shared_bytes,
+                         stream, a, record, next.counts);
     }
 
     // Leaves (written as float bits into the record, so that one transfer brings the tree back).
     enqueue_leaf_values(s.raw_gradients.data(), rows, D, s.node_of.data(), 0, static_cast<int>(n_leaves),
-                        s.leaf_sums.reserve(n_leaves * D), leaf_counts,
+                        s.leaf_sums.reserve(n_leaves * D), buffers.leaf_counts,
                         reinterpret_cast<float*>(s.state.data() + record_leaf_offset(depth)), stream);
-    GBRL_CUDA_CHECK(cudaEventRecord(c.events[3], stream));
-    std::vector<int> result(words);
-    GBRL_CUDA_CHECK(
-        cudaMemcpyAsync(result.data(), s.state.data(), words * sizeof(int), cudaMemcpyDeviceToHost, stream));
-    GBRL_CUDA_CHECK(cudaEventRecord(c.events[4], stream));
-    GBRL_CUDA_CHECK(cudaStreamSynchronize(stream));
-    c.timing = {elapsed(c.events[0], c.events[1]), elapsed(c.events[1], c.events[2]), elapsed(c.events[2], c.events[3]),
-                elapsed(c.events[3], c.events[4])};
+    const std::vector<int> result = download_record(c, words);
 
     oblivious_tree tree;
     const int levels = result[1];

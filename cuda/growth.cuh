@@ -6,14 +6,17 @@
 
 #include "common.cuh"
 
+#include <cub/block/block_reduce.cuh>
+#include <cub/block/block_scan.cuh>
+
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace gbrl::cuda_detail {
 
 inline constexpr launch_shape k_elementwise{256, 0};
 inline constexpr launch_shape k_histogram{256, 0};
-inline constexpr launch_shape k_scan{256, 0};
 inline constexpr std::size_t k_shared_budget = 48 * 1024;
 inline constexpr index_t k_rows_per_histogram_block = 4096;
 /// Histogram memory above which growth stays on the host learner's path.
@@ -50,6 +53,75 @@ __device__ inline double squared_mean_mass(const double* side, int n_outputs) {
     return squared / count;
 }
 
+// --- the split scans' block steps (every thread of a 256-thread block calls them: they synchronise) ---
+
+inline constexpr int k_scan_threads = 256;
+inline constexpr launch_shape k_scan{k_scan_threads, 0};
+using block_scan = cub::BlockScan<double, k_scan_threads>;
+using block_reduce = cub::BlockReduce<double, k_scan_threads>;
+
+/// total[s] = the sum over bins [0, n_bins) of histogram rows h (stride values a row), and carry[s]
+/// = 0, for every s: a node's [count, sums...] from one feature's rows, and the scan's start.
+__device__ inline void block_totals(const double* h, int n_bins, int stride, block_reduce::TempStorage& storage,
+                                    double* total, double* carry) {
+    for (int s = 0; s < stride; ++s) {
+        double part = 0;
+        for (int b = static_cast<int>(threadIdx.x); b < n_bins; b += k_scan_threads) part += h[b * stride + s];
+        const double sum = block_reduce(storage).Sum(part);
+        if (threadIdx.x == 0) {
+            total[s] = sum;
+            carry[s] = 0;
+        }
+        __syncthreads();
+    }
+}
+
+/// left = the [count, sums...] of bins [0, j] of rows h (j = this thread's candidate of the chunk),
+/// from carry, the sums of the chunks before, which it then advances by this chunk. An empty bin
+/// adds nothing, not even the residue a histogram made by subtraction can leave in it (the CPU's
+/// scan skips it), so the candidate after it ties with the one before.
+__device__ inline void block_left_sides(const double* h, int j, int n_candidates, int stride,
+                                        block_scan::TempStorage& storage, double* carry, double* left) {
+    for (int s = 0; s < stride; ++s) {
+        const double v = j < n_candidates && h[j * stride] != 0.0 ? h[j * stride + s] : 0.0;
+        double prefix = 0;
+        double chunk_total = 0;
+        block_scan(storage).InclusiveSum(v, prefix, chunk_total);
+        __syncthreads();
+        left[s] = carry[s] + prefix;
+        __syncthreads();
+        if (threadIdx.x == 0) carry[s] += chunk_total;
+    }
+}
+
+/// The criterion's score of a split from its sides: n_L |mu_L|^2 + n_R |mu_R|^2 (l2), its square root
+/// (cosine).
+__device__ inline double criterion_score(const double* left, const double* right, int n_outputs, bool cosine) {
+    const double score = squared_mean_mass(left, n_outputs) + squared_mean_mass(right, n_outputs);
+    return cosine ? sqrt(score) : score;
+}
+
+/// The block's best (value, candidate) from each thread's best (candidate -1: none), the lower
+/// candidate winning ties, in thread 0's out_value and out_candidate; shared_values and
+/// shared_candidates hold k_scan_threads entries.
+__device__ inline void block_best(double value, int candidate, double* shared_values, int* shared_candidates,
+                                  double* out_value, int* out_candidate) {
+    shared_values[threadIdx.x] = value;
+    shared_candidates[threadIdx.x] = candidate;
+    __syncthreads();
+    if (threadIdx.x != 0) return;
+    double top = -INFINITY;
+    int top_j = -1;
+    for (int t = 0; t < k_scan_threads; ++t)
+        if (shared_candidates[t] >= 0 &&
+            (shared_values[t] > top || (shared_values[t] == top && shared_candidates[t] < top_j))) {
+            top = shared_values[t];
+            top_j = shared_candidates[t];
+        }
+    *out_value = top;
+    *out_candidate = top_j;
+}
+
 /// A batch ready for growth on the device: its sizes and the split gradients the histograms read.
 struct staged_batch {
     int rows;
@@ -67,6 +139,47 @@ staged_batch stage_batch(context_impl& c, const growth_request& q);
 /// a.hist = the level's histograms: the smaller child of every node pair from its samples (the
 /// root at level 0), the larger one as its parent minus its sibling.
 void enqueue_level_histograms(const level_args& a, cudaStream_t stream);
+
+/// Device memory of one tree's growth, made ready on the stream: the histograms of two levels (as
+/// many nodes as the deepest level with histograms has), node_of all 0 (every sample at the root),
+/// the node counts of two levels (2^depth each; the root's is rows) followed by leaf_counts more
+/// ints, and the record (record_words ints of c.growth.state) all 0.
+struct tree_buffers {
+    double* hist[2];
+    int* counts[2];
+    int* leaf_counts;
+};
+tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, int n_bins, int depth,
+                                  std::size_t record_words, std::size_t leaf_counts);
+
+/// The level's arguments that do not change from level to level (the rest is set per level).
+level_args level_arguments(const growth_scratch& s, const staged_batch& batch, int n_bins);
+
+/// The arguments of one level: its node counts and histograms (the parent level's in the other buffer).
+inline level_args arguments_at(level_args a, const tree_buffers& buffers, int level) {
+    a.counts = buffers.counts[level % 2];
+    a.level = level;
+    a.hist = buffers.hist[level % 2];
+    a.parent_hist = buffers.hist[(level + 1) % 2];
+    return a;
+}
+
+/// Zeroes the next level's node counts; returns them and the partition kernel's shared bytes (its
+/// counts in shared memory while there are at most 4,096 children).
+struct next_level {
+    int* counts;
+    std::size_t partition_shared_bytes;
+};
+inline next_level clear_next_level(const tree_buffers& buffers, int level, cudaStream_t stream) {
+    const std::size_t children = std::size_t{2} << level;
+    int* counts = buffers.counts[(level + 1) % 2];
+    GBRL_CUDA_CHECK(cudaMemsetAsync(counts, 0, children * sizeof(int), stream));
+    return {counts, children <= 4096 ? children * sizeof(int) : 0};
+}
+
+/// Enqueues event 3, the copy of the tree's record (words ints of c.growth.state) back and event 4,
+/// waits for the device, and keeps the stages' times in c.timing.
+std::vector<int> download_record(context_impl& c, std::size_t words);
 
 /// Mean raw gradient per leaf: sums[leaf][d] and counts[leaf] over the samples (leaf = level_base
 /// + node for samples still in a node, the slot stored in node_of for closed ones), then

@@ -184,6 +184,49 @@ void enqueue_leaf_values(const float* raw, int rows, int n_outputs, const int* n
                      stream, sums, counts, n_outputs, n_leaves, values);
 }
 
+tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, int n_bins, int depth,
+                                  std::size_t record_words, std::size_t leaf_counts) {
+    growth_scratch& s = c.growth;
+    const std::size_t per_node = static_cast<std::size_t>(batch.n_features) * (n_bins + 1) * (batch.n_outputs + 1);
+    const std::size_t max_nodes = std::size_t{1} << (depth - 1);
+    s.hist.reserve(2 * max_nodes * per_node);
+    s.state.reserve(record_words);
+    GBRL_CUDA_CHECK(cudaMemsetAsync(s.state.data(), 0, record_words * sizeof(int), c.stream));
+    s.node_of.reserve(static_cast<std::size_t>(batch.rows));
+    GBRL_CUDA_CHECK(cudaMemsetAsync(s.node_of.data(), 0, static_cast<std::size_t>(batch.rows) * sizeof(int), c.stream));
+    const std::size_t per_level = std::size_t{1} << depth;
+    s.counts.reserve(2 * per_level + leaf_counts);
+    GBRL_CUDA_CHECK(cudaMemcpyAsync(s.counts.data(), &batch.rows, sizeof(int), cudaMemcpyHostToDevice, c.stream));
+    return {{s.hist.data(), s.hist.data() + max_nodes * per_node},
+            {s.counts.data(), s.counts.data() + per_level},
+            s.counts.data() + 2 * per_level};
+}
+
+level_args level_arguments(const growth_scratch& s, const staged_batch& batch, int n_bins) {
+    level_args a{};
+    a.bins = s.bins.data();
+    a.gradients = batch.split_gradients;
+    a.node_of = s.node_of.data();
+    a.rows = batch.rows;
+    a.n_features = batch.n_features;
+    a.n_outputs = batch.n_outputs;
+    a.stride = batch.n_outputs + 1;
+    a.bin_stride = n_bins + 1;
+    return a;
+}
+
+std::vector<int> download_record(context_impl& c, std::size_t words) {
+    GBRL_CUDA_CHECK(cudaEventRecord(c.events[3], c.stream));
+    std::vector<int> record(words);
+    GBRL_CUDA_CHECK(
+        cudaMemcpyAsync(record.data(), c.growth.state.data(), words * sizeof(int), cudaMemcpyDeviceToHost, c.stream));
+    GBRL_CUDA_CHECK(cudaEventRecord(c.events[4], c.stream));
+    GBRL_CUDA_CHECK(cudaStreamSynchronize(c.stream));
+    c.timing = {elapsed(c.events[0], c.events[1]), elapsed(c.events[1], c.events[2]), elapsed(c.events[2], c.events[3]),
+                elapsed(c.events[3], c.events[4])};
+    return record;
+}
+
 float elapsed(cudaEvent_t from, cudaEvent_t to) {
     float ms = 0;
     GBRL_CUDA_CHECK(cudaEventElapsedTime(&ms, from, to));

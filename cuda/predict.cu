@@ -100,19 +100,29 @@ void sync(device_forest& mirror, const greedy_forest& forest) {
     append_offsets_and_leaves(mirror, begin, forest.leaf_begin(), forest.leaf_values(), n);
 }
 
+/// Checks the tree range and the batch's size and brings the mirror up to date; false where there is
+/// nothing to predict.
+template <class Forest>
+bool begin_prediction(context_impl& c, const Forest& forest, const feature_view& features, index_t first,
+                      index_t last) {
+    detail::require<value_error>(first >= 0 && first <= last && last <= forest.n_trees(), "gbrl::cuda: tree range [",
+                                 first, ", ", last, ") is not inside the ", forest.n_trees(), " trees");
+    if (first == last || features.rows() == 0) return false;
+    to_int32(features.rows() * std::max<index_t>({features.n_numeric(), features.n_categorical(), forest.n_outputs()}),
+             "the batch size");
+    sync(c.forest, forest);
+    return true;
+}
+
 template <class Forest>
 void predict_on_device(context_impl& c, const Forest& forest, const feature_view& features, index_t first, index_t last,
                        float* predictions) {
     constexpr bool greedy = std::is_same_v<Forest, greedy_forest>;
-    detail::require<value_error>(first >= 0 && first <= last && last <= forest.n_trees(), "gbrl::cuda: tree range [",
-                                 first, ", ", last, ") is not inside the ", forest.n_trees(), " trees");
-    if (first == last || features.rows() == 0) return;
-    sync(c.forest, forest);
+    if (!begin_prediction(c, forest, features, first, last)) return;
     const index_t rows = features.rows();
     const index_t n_numeric = features.n_numeric();
     const index_t n_categorical = features.n_categorical();
     const index_t n_outputs = forest.n_outputs();
-    to_int32(rows * std::max<index_t>({n_numeric, n_categorical, n_outputs}), "the batch size");
     c.features.reserve(static_cast<std::size_t>(rows * n_numeric));
     c.codes.reserve(static_cast<std::size_t>(rows * n_categorical));
     c.predictions.reserve(static_cast<std::size_t>(rows * n_outputs));
@@ -143,14 +153,8 @@ template <class Forest>
 void predict_cached_on_device(context_impl& c, const Forest& forest, backend_attachment& cache,
                               const feature_view& observations, index_t first, index_t last, float* predictions) {
     constexpr bool greedy = std::is_same_v<Forest, greedy_forest>;
-    detail::require<value_error>(first >= 0 && first <= last && last <= forest.n_trees(), "gbrl::cuda: tree range [",
-                                 first, ", ", last, ") is not inside the ", forest.n_trees(), " trees");
-    if (first == last || observations.rows() == 0) return;
-    sync(c.forest, forest);
+    if (!begin_prediction(c, forest, observations, first, last)) return;
     const index_t n_outputs = forest.n_outputs();
-    to_int32(observations.rows() *
-                 std::max<index_t>({observations.n_numeric(), observations.n_categorical(), n_outputs}),
-             "the batch size");
     try {
         cached_batch& batch = attached_batch(cache, observations, predictions, n_outputs, c.stream);
         const device_rows rows{batch.numeric.data(), batch.codes.data(),  batch.rows,

@@ -52,6 +52,15 @@ inline void check_minibatch(index_t n_observations, const row_matrix& policy_gra
                                  n_policy_outputs, " columns), ", value_gradients.size(), " value gradients");
 }
 
+/// Checks a minibatch's gradients against its number of observations, then clips each slice's rows
+/// to its bound (0: none).
+inline void check_and_clip(index_t n_observations, row_matrix& policy_gradients, std::vector<float>& value_gradients,
+                           const actor_critic_settings& settings) {
+    check_minibatch(n_observations, policy_gradients, value_gradients, settings.n_policy_outputs);
+    clip_rows(policy_gradients, settings.max_policy_grad_norm);
+    clip_values(value_gradients, settings.max_value_grad_norm);
+}
+
 /// The outputs of an actor-critic for a set of samples: policy parameters and values.
 struct actor_critic_outputs {
     row_matrix policy;        ///< N x n_policy_outputs
@@ -96,18 +105,13 @@ template <class Ensemble> class shared_actor_critic {
 
     /// Adds one tree fit on [policy gradients, value gradients] after per-slice clipping.
     void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
-        check_minibatch(numeric.rows(), policy_gradients, value_gradients, settings_.n_policy_outputs);
-        clip_rows(policy_gradients, settings_.max_policy_grad_norm);
-        clip_values(value_gradients, settings_.max_value_grad_norm);
+        check_and_clip(numeric.rows(), policy_gradients, value_gradients, settings_);
         model_.step(numeric, concatenated(policy_gradients, value_gradients));
     }
     /// The same on rows of the cache's observations (a minibatch of the rollout the cache holds).
     void step(const cache_type& cache, std::span<const std::int32_t> rows, row_matrix policy_gradients,
               std::vector<float> value_gradients) {
-        check_minibatch(static_cast<index_t>(rows.size()), policy_gradients, value_gradients,
-                        settings_.n_policy_outputs);
-        clip_rows(policy_gradients, settings_.max_policy_grad_norm);
-        clip_values(value_gradients, settings_.max_value_grad_norm);
+        check_and_clip(static_cast<index_t>(rows.size()), policy_gradients, value_gradients, settings_);
         model_.step(cache.outputs, rows, concatenated(policy_gradients, value_gradients));
     }
 
@@ -206,19 +210,14 @@ template <class Ensemble> class separate_actor_critic {
 
     /// Adds one tree to each ensemble, each fit on its own clipped gradients.
     void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
-        check_minibatch(numeric.rows(), policy_gradients, value_gradients, settings_.n_policy_outputs);
-        clip_rows(policy_gradients, settings_.max_policy_grad_norm);
-        clip_values(value_gradients, settings_.max_value_grad_norm);
+        check_and_clip(numeric.rows(), policy_gradients, value_gradients, settings_);
         policy_.step(numeric, policy_gradients);
         value_.step(numeric, as_column(value_gradients));
     }
     /// The same on rows of the cache's observations (a minibatch of the rollout the cache holds).
     void step(const cache_type& cache, std::span<const std::int32_t> rows, row_matrix policy_gradients,
               std::vector<float> value_gradients) {
-        check_minibatch(static_cast<index_t>(rows.size()), policy_gradients, value_gradients,
-                        settings_.n_policy_outputs);
-        clip_rows(policy_gradients, settings_.max_policy_grad_norm);
-        clip_values(value_gradients, settings_.max_value_grad_norm);
+        check_and_clip(static_cast<index_t>(rows.size()), policy_gradients, value_gradients, settings_);
         policy_.step(cache.policy, rows, policy_gradients);
         value_.step(cache.value, rows, as_column(value_gradients));
     }
