@@ -71,7 +71,7 @@ __global__ void node_scan_kernel(level_args a, const int* n_thresholds, const do
         const int j = chunk + static_cast<int>(threadIdx.x);
         double left[k_max_stride];
         block_left_sides(h, j, n_candidates, a.stride, scan_storage, carry, left);
-        if (j < n_candidates) {
+        if (scored_candidate(h, j, n_candidates, a.stride)) { // a repeat ties with the one before: skipped
             double right[k_max_stride];
             for (int s = 0; s < a.stride; ++s) right[s] = total[s] - left[s];
             if (left[0] >= min_side && right[0] >= min_side) {

@@ -43,9 +43,11 @@ __global__ void level_scan_kernel(level_args a, const int* n_thresholds, const d
     __shared__ double carry[k_max_stride];
     __shared__ double best_scores[k_scan_threads];
     __shared__ int best_bins[k_scan_threads];
+    __shared__ block_index_scan::TempStorage index_storage;
+    __shared__ double chunk_scores[k_scan_threads];
+    __shared__ double carried_score; // the score of the last scored candidate of the chunks before
     const int f = static_cast<int>(blockIdx.x);
     const int n_candidates = n_thresholds[f]; // bins - 1
-    const int n_bins = n_candidates + 1;
     const int per_feature = a.bin_stride * a.stride;
     const std::size_t per_node = static_cast<std::size_t>(a.n_features) * per_feature;
     double* acc = score_acc + static_cast<std::size_t>(f) * a.bin_stride;
@@ -58,21 +60,33 @@ __global__ void level_scan_kernel(level_args a, const int* n_thresholds, const d
     const int n_nodes = 1 << a.level;
     for (int node = 0; node < n_nodes; ++node) {
         if (a.counts[node] == 0) continue;
-        const double* h = a.hist + node * per_node + static_cast<std::size_t>(f) * per_feature;
-        block_totals(h, n_bins, a.stride, reduce_storage, total, carry);
+        const double* node_hist = a.hist + node * per_node;
+        const double* h = node_hist + static_cast<std::size_t>(f) * per_feature;
+        // The node's [count, sums...] from feature 0's bins, as the CPU's add_node_to_level.
+        block_totals(node_hist, n_thresholds[0] + 1, a.stride, reduce_storage, total, carry);
         for (int chunk = 0; chunk < n_candidates; chunk += k_scan_threads) {
             const int j = chunk + static_cast<int>(threadIdx.x);
             double left[k_max_stride];
             block_left_sides(h, j, n_candidates, a.stride, scan_storage, carry, left);
+            double right[k_max_stride];
+            for (int s = 0; s < a.stride; ++s) right[s] = total[s] - left[s];
+            const bool scored = scored_candidate(h, j, n_candidates, a.stride);
+            chunk_scores[threadIdx.x] = scored ? weight * criterion_score(left, right, a.n_outputs, cosine) : 0.0;
+            // A candidate after an empty bin repeats the last scored one before it, as the CPU's scan
+            // reports it: its score is that one's (candidate 0 is always scored, so one exists).
+            int last = -1;
+            block_index_scan(index_storage).InclusiveScan(scored ? j : -1, last, ::cuda::maximum<>{});
+            __syncthreads();
             if (j < n_candidates) {
-                double right[k_max_stride];
-                for (int s = 0; s < a.stride; ++s) right[s] = total[s] - left[s];
-                acc[j] += weight * criterion_score(left, right, a.n_outputs, cosine);
+                acc[j] += last >= chunk ? chunk_scores[last - chunk] : carried_score;
+                // Flags from the exact counts, which a repeat shares with the candidate it repeats.
                 unsigned char bits = flag[j];
                 if (left[0] < min_side || right[0] < min_side) bits |= 1;
                 if (left[0] > 0 && right[0] > 0) bits |= 2;
                 flag[j] = bits;
             }
+            __syncthreads();
+            if (threadIdx.x == k_scan_threads - 1 && last >= chunk) carried_score = chunk_scores[last - chunk];
             __syncthreads();
         }
     }

@@ -59,6 +59,7 @@ inline constexpr int k_scan_threads = 256;
 inline constexpr launch_shape k_scan{k_scan_threads, 0};
 using block_scan = cub::BlockScan<double, k_scan_threads>;
 using block_reduce = cub::BlockReduce<double, k_scan_threads>;
+using block_index_scan = cub::BlockScan<int, k_scan_threads>;
 
 /// total[s] = the sum over bins [0, n_bins) of histogram rows h (stride values a row), and carry[s]
 /// = 0, for every s: a node's [count, sums...] from one feature's rows, and the scan's start.
@@ -76,14 +77,22 @@ __device__ inline void block_totals(const double* h, int n_bins, int stride, blo
     }
 }
 
+/// Whether the CPU's scan (scan_feature) scores candidate j of histogram rows h: all but those whose
+/// bin is empty, which it skips as repeats of the candidate before; candidate 0 always.
+__device__ inline bool scored_candidate(const double* h, int j, int n_candidates, int stride) {
+    return j < n_candidates && (j == 0 || h[j * stride] != 0.0);
+}
+
 /// left = the [count, sums...] of bins [0, j] of rows h (j = this thread's candidate of the chunk),
-/// from carry, the sums of the chunks before, which it then advances by this chunk. An empty bin
-/// adds nothing, not even the residue a histogram made by subtraction can leave in it (the CPU's
-/// scan skips it), so the candidate after it ties with the one before.
+/// from carry, the sums of the chunks before, which it then advances by this chunk. A bin that is
+/// not scored adds nothing, not even the residue a histogram made by subtraction can leave in it,
+/// as in the CPU's scan. Its own left side is then the one before it up to the scan's rounding, so
+/// the callers score only the scored candidates (its counts are exact and may be used).
 __device__ inline void block_left_sides(const double* h, int j, int n_candidates, int stride,
                                         block_scan::TempStorage& storage, double* carry, double* left) {
+    const bool scored = scored_candidate(h, j, n_candidates, stride);
     for (int s = 0; s < stride; ++s) {
-        const double v = j < n_candidates && h[j * stride] != 0.0 ? h[j * stride + s] : 0.0;
+        const double v = scored ? h[j * stride + s] : 0.0;
         double prefix = 0;
         double chunk_total = 0;
         block_scan(storage).InclusiveSum(v, prefix, chunk_total);

@@ -166,7 +166,10 @@ void predict_cached_on_device(context_impl& c, const Forest& forest, backend_att
                                         static_cast<std::size_t>(batch.rows * n_outputs) * sizeof(float),
                                         cudaMemcpyDeviceToHost, c.stream));
         GBRL_CUDA_CHECK(cudaStreamSynchronize(c.stream));
-        GBRL_CUDA_CHECK(cudaEventElapsedTime(&c.predict_kernel_ms, c.events[0], c.events[1]));
+        // The predictions are the cache's now: nothing after the copy may throw (update would not
+        // count the trees it holds).
+        if (cudaEventElapsedTime(&c.predict_kernel_ms, c.events[0], c.events[1]) != cudaSuccess)
+            c.predict_kernel_ms = 0;
     } catch (...) {
         cache.data.reset(); // the device copy may be part-way through the update: make it afresh next time
         throw;

@@ -306,12 +306,18 @@ struct cuda {
         request.max_depth = settings.max_depth;
         request.min_data_in_leaf = settings.min_data_in_leaf;
         request.feature_weights = feature_weights.data();
-        return device.with([&](cuda_detail::context& c) {
-            if constexpr (std::is_same_v<typename Learner::tree_type, oblivious_tree>)
-                return c.grow_oblivious(request);
-            else
-                return c.grow_greedy(request);
-        });
+        try {
+            return device.with([&](cuda_detail::context& c) {
+                if constexpr (std::is_same_v<typename Learner::tree_type, oblivious_tree>)
+                    return c.grow_oblivious(request);
+                else
+                    return c.grow_greedy(request);
+            });
+        } catch (...) {
+            // A cache's device copy made by this step may not have finished its upload.
+            if constexpr (std::is_same_v<Observations, cache_rows>) observations.attachment.data.reset();
+            throw;
+        }
     }
 
   private:

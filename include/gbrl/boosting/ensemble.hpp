@@ -233,7 +233,9 @@ class ensemble {
     /// Adds one tree fit on rows of the cache's observations (a minibatch of a rollout) with their
     /// per-sample gradients G (rows.size() x D): the tree that step() grows on those rows gathered.
     /// A device backend keeps the cache's observations on the device, so that only the row indices
-    /// and the gradients cross to it. The cache itself is not brought up to date (see update()).
+    /// and the gradients cross to it. The cache itself is not brought up to date (see update()). A
+    /// cache made from strings that the dictionary does not know yet takes no step until update()
+    /// has given them codes (a step on strings adds categories; this one does not).
     index_t step(const prediction_cache& cache, std::span<const std::int32_t> rows, const matrix_cref& gradients) {
         require_own_cache(cache);
         for (const std::int32_t row : rows)

@@ -17,7 +17,9 @@ struct cache_access;
 
 /// Made by ensemble::make_cache and refreshed by ensemble::update. Holds its own copy of the
 /// observations, so the caller's storage may change or go away; a device backend keeps them on the
-/// device with the cache too (uploaded once), for update() and for steps on the cache's rows.
+/// device with the cache too (uploaded once), for update() and for steps on the cache's rows. Like
+/// the ensemble, a cache is not for use from two threads at once (a step on its rows may make its
+/// device copy).
 class prediction_cache {
   public:
     prediction_cache() = default;
