@@ -212,7 +212,7 @@ namespace {
 
 template <class Learner, class Generator>
 void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, int depth, int n_bins, int steps,
-                 index_t min_data_in_leaf = 0) {
+                 index_t min_data_in_leaf = 0, bool spread_gradients = false) {
     gbrl::rng random(1000 + rows + n_numeric * 7 + depth);
     auto settings = settings_of(n_outputs, n_numeric, n_categorical, depth);
     settings.tree.n_bins = n_bins;
@@ -227,7 +227,10 @@ void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, 
     for (int t = 0; t < steps; ++t) {
         const row_matrix x = gaussian(random, rows, n_numeric);
         const gbrl::code_matrix codes = random_codes(random, rows, n_categorical, 6);
-        const row_matrix g = gradients_of(random, x, n_outputs);
+        row_matrix g = gradients_of(random, x, n_outputs);
+        if (spread_gradients) // magnitudes from 1e-6 to 1e3: the device's sums round unlike the CPU's
+            for (index_t i = 0; i < g.rows(); ++i)
+                g.row(i) *= static_cast<float>(std::pow(10.0, 9 * random.uniform() - 6));
         cpu.step(x, codes, g);
         gpu.step(x, codes, g);
     }
@@ -319,6 +322,14 @@ TEST_CASE("cuda: greedy trees grown on the device equal the CPU's", "[cuda][grow
     check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(4, 2000, 5, 0, 4, 1000, 2);   // wide bins: global sums
     check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(3, 300, 4, 0, 6, 256, 4, 40); // leaves close early
     check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(3, 5, 2, 0, 4, 256, 2);           // stops early
+}
+
+TEST_CASE("cuda: candidates after empty bins are never chosen over the ones they repeat", "[cuda][grow]") {
+    // Small nodes have many empty bins; gradients of spread magnitudes make the device's block scan
+    // round differently from the CPU's running sums, so a repeat scored anew could win by a last bit.
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(3, 600, 4, 0, 5, 256, 6, 0, true);
+    check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(2, 600, 4, 0, 5, 256, 6, 0, true);
+    check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(3, 600, 4, 0, 5, 256, 6, 0, true);
 }
 
 TEST_CASE("cuda: batches with categorical features (host learner, device histograms) equal the CPU's", "[cuda][grow]") {
