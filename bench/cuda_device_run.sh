@@ -18,6 +18,9 @@ tar -xzf build/device-deps/deps.tar.gz -C / 2>/dev/null
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm --format=csv 
 targets="gbrl_cuda_tests"
 [[ $stages == *" bench "* || $stages == *" ppo "* || $stages == *" profile "* ]] && targets="$targets gbrl_bench_cuda gbrl_train"
+# A warm machine keeps build/dev from an earlier call, and the copied sources may carry older
+# timestamps than its objects: touch them so that nothing stale is linked (a fresh machine builds all anyway).
+find cuda include tests bench examples -type f -exec touch {} +
 cmake -S . -B build/dev -DCMAKE_BUILD_TYPE=Release -DGBRL_INSTALL=OFF > /tmp/configure.log 2>&1 || { tail -30 /tmp/configure.log; exit 1; }
 grep "gbrl:" /tmp/configure.log
 cmake --build build/dev -j16 --target $targets > /tmp/build.log 2>&1 || { grep -E "error" /tmp/build.log | head -40; exit 1; }
