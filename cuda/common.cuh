@@ -97,33 +97,6 @@ template <class T> class device_buffer {
     std::size_t capacity_ = 0;
 };
 
-/// Host memory pinned for fast transfers, grown geometrically.
-template <class T> class pinned_buffer {
-  public:
-    pinned_buffer() = default;
-    pinned_buffer(const pinned_buffer&) = delete;
-    pinned_buffer& operator=(const pinned_buffer&) = delete;
-    ~pinned_buffer() {
-        if (data_ != nullptr) cudaFreeHost(data_);
-    }
-    T* reserve(std::size_t n) {
-        if (n <= capacity_) return data_;
-        std::size_t capacity = std::max<std::size_t>(capacity_ * 2, 64);
-        while (capacity < n) capacity *= 2;
-        if (data_ != nullptr) GBRL_CUDA_CHECK(cudaFreeHost(data_));
-        data_ = nullptr;
-        capacity_ = 0;
-        GBRL_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&data_), capacity * sizeof(T)));
-        capacity_ = capacity;
-        return data_;
-    }
-    [[nodiscard]] T* data() const { return data_; }
-
-  private:
-    T* data_ = nullptr;
-    std::size_t capacity_ = 0;
-};
-
 /// One condition of a mirrored tree, 8 bytes: numeric features compare x > value; categorical ones
 /// (feature >= n_numeric) compare code == category, the category's bits stored in value.
 struct device_condition {
@@ -181,7 +154,6 @@ struct growth_scratch {
     device_buffer<std::int32_t> rows_of;  ///< a step on cache rows: the rows, uploaded
     device_buffer<double> node_gain;      ///< greedy: best gain per (node, feature) of a level
     device_buffer<std::int32_t> node_bin; ///< greedy: its candidate (-1: none)
-    pinned_buffer<float> staging;
 };
 
 /// Copies a host matrix (rows x cols, row stride in elements) to a dense device matrix.
@@ -248,7 +220,6 @@ struct context_impl {
     device_buffer<std::int32_t> codes;
     device_buffer<float> predictions;
     device_buffer<float> partials;
-    pinned_buffer<float> staging;
     // The bound batch of host-learner growth.
     const binned_matrix* bound = nullptr;
     growth_timing timing;

@@ -23,7 +23,6 @@ enum node_status : int { k_absent = 0, k_split = 1, k_leaf = 2 };
 /// candidate, threshold bits), then the leaf values per slot (float bits).
 struct greedy_record {
     int* words;
-    int n_slots;
     __device__ int& status(int slot) const { return words[4 * slot]; }
     __device__ int& feature(int slot) const { return words[4 * slot + 1]; }
     __device__ int& bin(int slot) const { return words[4 * slot + 2]; }
@@ -198,7 +197,7 @@ greedy_tree context::grow_greedy(const growth_request& q) {
     const std::size_t words = greedy_record_words(depth, D);
     const tree_buffers buffers =
         prepare_tree_buffers(c, batch, n_bins, depth, words, static_cast<std::size_t>(n_slots));
-    const greedy_record record{s.state.data(), n_slots};
+    const greedy_record record{s.state.data()};
     const std::size_t max_nodes = std::size_t{1} << (depth - 1); // of the deepest level with histograms
     s.node_gain.reserve(max_nodes * F);
     s.node_bin.reserve(max_nodes * F);
