@@ -10,6 +10,8 @@
 #include <cub/block/block_scan.cuh>
 #include <cub/device/device_segmented_radix_sort.cuh>
 
+#include <vector>
+
 namespace gbrl::cuda_detail {
 
 namespace {
@@ -180,8 +182,10 @@ void bin_host_rows(context_impl& c, const float* numeric, index_t numeric_stride
     bin_device_rows(c, s.numeric.data(), nullptr, rows, F, generator, n_bins);
 }
 
-/// The request's observations on the device, binned.
-void bin_observations(context_impl& c, const growth_request& q, int rows, int F) {
+/// The request's numeric observations on the device (a cache's rows: their indices through the
+/// staging area), then event 1 and their binning.
+void bin_observations(context_impl& c, const growth_request& q, int rows, int F, unsigned char* staging,
+                      std::size_t& offset) {
     if (q.from_cache == nullptr) {
         bin_host_rows(c, q.numeric, q.numeric_stride, rows, F, q.generator, q.n_bins);
         return;
@@ -190,40 +194,72 @@ void bin_observations(context_impl& c, const growth_request& q, int rows, int F)
     const cached_batch& batch = attached_batch(source.attachment, source.observations, source.predictions.data(),
                                                source.predictions.cols(), c.stream);
     growth_scratch& s = c.growth;
-    s.rows_of.reserve(static_cast<std::size_t>(rows));
-    GBRL_CUDA_CHECK(cudaMemcpyAsync(s.rows_of.data(), source.rows.data(), static_cast<std::size_t>(rows) * sizeof(int),
-                                    cudaMemcpyHostToDevice, c.stream));
+    upload_staged(s.rows_of.reserve(static_cast<std::size_t>(rows)), source.rows.data(), rows, 1, 1, staging, offset,
+                  c.stream);
     GBRL_CUDA_CHECK(cudaEventRecord(c.events[1], c.stream));
     bin_device_rows(c, batch.numeric.data(), s.rows_of.data(), rows, F, q.generator, q.n_bins);
 }
 
-/// The gradients and feature weights on the device; returns the split gradients.
-const float* upload_gradients(context_impl& c, const growth_request& q, int rows, int D) {
+/// The gradients and feature weights on the device, through the staging area; returns the split
+/// gradients.
+const float* upload_gradients(context_impl& c, const growth_request& q, int rows, int D, int F, unsigned char* staging,
+                              std::size_t& offset) {
     growth_scratch& s = c.growth;
-    const int F = static_cast<int>(q.n_numeric);
-    s.raw_gradients.reserve(static_cast<std::size_t>(rows) * D);
-    upload_rows(s.raw_gradients.data(), q.raw_gradients, rows, D, q.raw_stride == 0 ? D : q.raw_stride, c.stream);
-    s.weights.reserve(static_cast<std::size_t>(F));
-    GBRL_CUDA_CHECK(
-        cudaMemcpyAsync(s.weights.data(), q.feature_weights, F * sizeof(double), cudaMemcpyHostToDevice, c.stream));
+    upload_staged(s.raw_gradients.reserve(static_cast<std::size_t>(rows) * D), q.raw_gradients, rows, D,
+                  q.raw_stride == 0 ? D : q.raw_stride, staging, offset, c.stream);
+    upload_staged(s.weights.reserve(static_cast<std::size_t>(F)), q.feature_weights, F, 1, 1, staging, offset,
+                  c.stream);
     if (q.criterion == criterion_kind::cosine) return s.raw_gradients.data(); // cosine splits on the raw gradients
-    s.split_gradients.reserve(static_cast<std::size_t>(rows) * D);
-    upload_rows(s.split_gradients.data(), q.split_gradients, rows, D, D, c.stream);
+    upload_staged(s.split_gradients.reserve(static_cast<std::size_t>(rows) * D), q.split_gradients, rows, D, D, staging,
+                  offset, c.stream);
     return s.split_gradients.data();
 }
 
 } // namespace
 
 staged_batch stage_batch(context_impl& c, const growth_request& q) {
-    staged_batch batch{to_int32(q.rows, "rows"), to_int32(q.n_numeric, "numeric features"),
-                       to_int32(q.n_outputs, "outputs"), nullptr};
+    staged_batch batch{};
+    batch.rows = to_int32(q.rows, "rows");
+    batch.n_numeric = to_int32(q.n_numeric, "numeric features");
+    batch.n_features = to_int32(q.n_numeric + q.n_categorical, "features");
+    batch.n_outputs = to_int32(q.n_outputs, "outputs");
     to_int32(q.rows * std::max(batch.n_features, batch.n_outputs), "the batch size");
     detail::require<value_error>(batch.n_outputs + 1 <= k_max_stride, "gbrl::cuda: device growth takes at most ",
                                  k_max_stride - 1, " outputs, got ", batch.n_outputs);
+    std::vector<int> n_categories(static_cast<std::size_t>(q.n_categorical));
+    int most_bins = q.n_bins;
+    for (std::size_t k = 0; k < n_categories.size(); ++k) {
+        n_categories[k] = static_cast<int>((*q.categories)[k].size());
+        most_bins = std::max(most_bins, n_categories[k]);
+    }
+    batch.bin_stride = most_bins + 1;
+    growth_scratch& s = c.growth;
+    // Every feature's bins and candidate counts, numeric first (the numeric binning fills its part).
+    s.bins.reserve(static_cast<std::size_t>(q.rows) * batch.n_features);
+    s.n_thresholds.reserve(static_cast<std::size_t>(batch.n_features));
+    // The staging area is refilled below: no copy from it may still be in flight (a failed growth
+    // can leave one). The stream is idle here in the trainers' flow, so this costs a few microseconds.
+    GBRL_CUDA_CHECK(cudaStreamSynchronize(c.stream));
+    const bool split_differs = q.criterion != criterion_kind::cosine;
+    unsigned char* staging =
+        c.staging.reserve(staged_bytes<float>(q.rows, q.n_outputs) * (split_differs ? 2 : 1) +
+                          staged_bytes<double>(batch.n_features, 1) + staged_bytes<std::int32_t>(q.rows, 1) +
+                          staged_bytes<std::uint16_t>(q.rows, q.n_categorical) + staged_bytes<int>(q.n_categorical, 1));
+    std::size_t offset = 0;
     GBRL_CUDA_CHECK(cudaEventRecord(c.events[0], c.stream));
-    batch.split_gradients = upload_gradients(c, q, batch.rows, batch.n_outputs);
-    bin_observations(c, q, batch.rows, batch.n_features);
+    if (batch.n_numeric > 0)
+        bin_observations(c, q, batch.rows, batch.n_numeric, staging, offset);
+    else
+        GBRL_CUDA_CHECK(cudaEventRecord(c.events[1], c.stream));
+    if (q.n_categorical > 0) {
+        upload_staged(s.bins.data() + static_cast<std::size_t>(q.rows) * batch.n_numeric, q.categorical_bins,
+                      q.n_categorical, q.rows, q.rows, staging, offset, c.stream);
+        upload_staged(s.n_thresholds.data() + batch.n_numeric, n_categories.data(), q.n_categorical, 1, 1, staging,
+                      offset, c.stream);
+    }
     GBRL_CUDA_CHECK(cudaEventRecord(c.events[2], c.stream));
+    // The host stages the gradients while the device bins.
+    batch.split_gradients = upload_gradients(c, q, batch.rows, batch.n_outputs, batch.n_features, staging, offset);
     return batch;
 }
 

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <utility>
@@ -97,6 +98,58 @@ template <class T> class device_buffer {
     std::size_t capacity_ = 0;
 };
 
+/// Page-locked host memory, grown geometrically and kept: the staging area of the small uploads of
+/// a tree's growth (gradients, weights, a cache's rows), whose copies then run truly asynchronously
+/// while the device bins. A pageable source would make the driver wait for the stream instead.
+class pinned_staging {
+  public:
+    pinned_staging() = default;
+    pinned_staging(const pinned_staging&) = delete;
+    pinned_staging& operator=(const pinned_staging&) = delete;
+    ~pinned_staging() {
+        if (data_ != nullptr) cudaFreeHost(data_); // never throws from a destructor
+    }
+    /// Room for at least bytes; the contents are not kept. Only call it while no copy from the
+    /// staging area is in flight.
+    unsigned char* reserve(std::size_t bytes) {
+        if (bytes <= capacity_) return data_;
+        std::size_t capacity = std::max<std::size_t>(capacity_ * 2, 4096);
+        while (capacity < bytes) capacity *= 2;
+        if (data_ != nullptr) GBRL_CUDA_CHECK(cudaFreeHost(data_));
+        data_ = nullptr;
+        capacity_ = 0;
+        GBRL_CUDA_CHECK(cudaHostAlloc(reinterpret_cast<void**>(&data_), capacity, cudaHostAllocDefault));
+        capacity_ = capacity;
+        return data_;
+    }
+
+  private:
+    unsigned char* data_ = nullptr;
+    std::size_t capacity_ = 0;
+};
+
+/// Copies a host matrix (rows x cols, row stride in elements) into the staging area at *offset
+/// (advanced past it, 16-byte aligned), then enqueues its copy to the dense device matrix.
+template <class T>
+void upload_staged(T* device, const T* host, index_t rows, index_t cols, index_t stride, unsigned char* staging,
+                   std::size_t& offset, cudaStream_t stream) {
+    if (rows == 0 || cols == 0) return;
+    T* staged = reinterpret_cast<T*>(staging + offset);
+    const auto row_bytes = static_cast<std::size_t>(cols) * sizeof(T);
+    if (stride == cols)
+        std::memcpy(staged, host, static_cast<std::size_t>(rows) * row_bytes);
+    else
+        for (index_t i = 0; i < rows; ++i) std::memcpy(staged + i * cols, host + i * stride, row_bytes);
+    const std::size_t bytes = static_cast<std::size_t>(rows) * row_bytes;
+    GBRL_CUDA_CHECK(cudaMemcpyAsync(device, staged, bytes, cudaMemcpyHostToDevice, stream));
+    offset += (bytes + 15) / 16 * 16;
+}
+
+/// Bytes upload_staged takes for rows x cols elements of T.
+template <class T> std::size_t staged_bytes(index_t rows, index_t cols) {
+    return (static_cast<std::size_t>(rows * cols) * sizeof(T) + 15) / 16 * 16;
+}
+
 /// One condition of a mirrored tree, 8 bytes: numeric features compare x > value; categorical ones
 /// (feature >= n_numeric) compare code == category, the category's bits stored in value.
 struct device_condition {
@@ -145,11 +198,10 @@ struct growth_scratch {
     device_buffer<double> hist; ///< two levels of histograms
     device_buffer<std::int32_t> node_of;
     device_buffer<std::int32_t> counts; ///< per node of the next level
-    device_buffer<double> level_score;  ///< per feature: best (score, candidate)
-    device_buffer<std::int32_t> state;  ///< chosen features/bins per level, flags
-    device_buffer<float> chosen_thresholds;
+    device_buffer<double>
+        level_score; ///< oblivious: the scores per (node, feature, candidate), then the best per feature
+    device_buffer<std::int32_t> state; ///< chosen features/bins per level, flags
     device_buffer<double> leaf_sums;
-    device_buffer<float> leaf_values;
     device_buffer<std::int32_t> samples;
     device_buffer<std::int32_t> rows_of;  ///< a step on cache rows: the rows, uploaded
     device_buffer<double> node_gain;      ///< greedy: best gain per (node, feature) of a level
@@ -215,6 +267,7 @@ struct context_impl {
     cudaEvent_t events[5] = {};
     device_forest forest;
     growth_scratch growth;
+    pinned_staging staging; ///< growth's small uploads
     // Prediction scratch.
     device_buffer<float> features;
     device_buffer<std::int32_t> codes;

@@ -66,6 +66,25 @@ __global__ void node_scan_kernel(level_args a, const int* n_thresholds, const do
     const double* h = node_hist + static_cast<std::size_t>(f) * per_feature;
     double best = -INFINITY;
     int best_j = -1;
+    const auto consider = [&](int candidate, const double* left, const double* right) {
+        if (left[0] >= min_side && right[0] >= min_side) {
+            const double gain = weight * criterion_score(left, right, a.n_outputs, cosine) - parent_term;
+            if (gain > best) { // a thread's candidates rise, so the lower one keeps a tie
+                best = gain;
+                best_j = candidate;
+            }
+        }
+    };
+    if (f >= a.n_numeric) { // categorical: every candidate b = 1 .. n, one-vs-rest
+        for (int b = 1 + static_cast<int>(threadIdx.x); b <= n_candidates; b += k_scan_threads) {
+            double left[k_max_stride];
+            double right[k_max_stride];
+            one_vs_rest_sides(h, b, total, a.stride, left, right);
+            consider(b, left, right);
+        }
+        block_best(best, best_j, thread_gain, thread_bin, best_gain + out, best_bin + out);
+        return;
+    }
     for (int chunk = 0; chunk < n_candidates; chunk += k_scan_threads) {
         const int j = chunk + static_cast<int>(threadIdx.x);
         double left[k_max_stride];
@@ -73,13 +92,7 @@ __global__ void node_scan_kernel(level_args a, const int* n_thresholds, const do
         if (scored_candidate(h, j, n_candidates, a.stride)) { // a repeat ties with the one before: skipped
             double right[k_max_stride];
             for (int s = 0; s < a.stride; ++s) right[s] = total[s] - left[s];
-            if (left[0] >= min_side && right[0] >= min_side) {
-                const double gain = weight * criterion_score(left, right, a.n_outputs, cosine) - parent_term;
-                if (gain > best) { // a thread's candidates rise, so the lower one keeps a tie
-                    best = gain;
-                    best_j = j;
-                }
-            }
+            consider(j, left, right);
         }
         __syncthreads();
     }
@@ -114,10 +127,10 @@ __global__ void choose_node_splits_kernel(greedy_record record, level_args a, co
     record.status(slot) = k_split;
     record.feature(slot) = top_f;
     record.bin(slot) = j;
-    record.threshold_bits(slot) = __float_as_int(thresholds[static_cast<std::size_t>(top_f) * n_bins + j]);
+    record.threshold_bits(slot) = threshold_bits_of(a, thresholds, n_bins, top_f, j);
 }
 
-/// Samples of split nodes go to child 2 node + (bin > candidate); those of nodes that closed leave
+/// Samples of split nodes go to child 2 node + (whether their bin goes right); those of nodes that closed leave
 /// the level (node_of = -1 - slot). Counts of the next level's nodes.
 __global__ void partition_nodes_kernel(level_args a, greedy_record record, int* next_counts) {
     extern __shared__ int local_counts[];
@@ -134,7 +147,8 @@ __global__ void partition_nodes_kernel(level_args a, greedy_record record, int* 
         const int slot = (1 << a.level) - 1 + node;
         if (record.status(slot) == k_split) {
             const int f = record.feature(slot);
-            const int child = 2 * node + (a.bins[static_cast<std::size_t>(f) * a.rows + i] > record.bin(slot) ? 1 : 0);
+            const int bin = a.bins[static_cast<std::size_t>(f) * a.rows + i];
+            const int child = 2 * node + (goes_right(a, f, bin, record.bin(slot)) ? 1 : 0);
             node_of[i] = child;
             atomicAdd(shared ? local_counts + child : next_counts + child, 1);
         } else {
@@ -149,7 +163,9 @@ __global__ void partition_nodes_kernel(level_args a, greedy_record record, int* 
 }
 
 /// The host's layout of the record: the CPU learner's node order and leaf numbering.
-greedy_tree tree_from_record(const std::vector<int>& words, int max_depth, int n_outputs) {
+greedy_tree tree_from_record(const std::vector<int>& words, const growth_request& q) {
+    const int max_depth = q.max_depth;
+    const auto n_outputs = static_cast<int>(q.n_outputs);
     const int n_slots = (2 << max_depth) - 1;
     const float* leaf_values = reinterpret_cast<const float*>(words.data() + 4 * static_cast<std::size_t>(n_slots));
     std::vector<std::int32_t> id_of(static_cast<std::size_t>(n_slots), -1);
@@ -164,8 +180,7 @@ greedy_tree tree_from_record(const std::vector<int>& words, int max_depth, int n
             if (level < max_depth && w[0] == k_split) {
                 const auto left = static_cast<std::int32_t>(tree.nodes.size());
                 greedy_node& inner = tree.nodes[static_cast<std::size_t>(id)];
-                inner.condition.feature = w[1];
-                std::memcpy(&inner.condition.threshold, &w[3], sizeof(float));
+                inner.condition = condition_from_device(q, w[1], w[2], w[3]);
                 inner.left = left;
                 tree.nodes.resize(tree.nodes.size() + 2);
                 id_of[static_cast<std::size_t>(2 * slot + 1)] = left;
@@ -195,15 +210,14 @@ greedy_tree context::grow_greedy(const growth_request& q) {
 
     const int n_slots = (2 << depth) - 1;
     const std::size_t words = greedy_record_words(depth, D);
-    const tree_buffers buffers =
-        prepare_tree_buffers(c, batch, n_bins, depth, words, static_cast<std::size_t>(n_slots));
+    const tree_buffers buffers = prepare_tree_buffers(c, batch, depth, words, static_cast<std::size_t>(n_slots));
     const greedy_record record{s.state.data()};
     const std::size_t max_nodes = std::size_t{1} << (depth - 1); // of the deepest level with histograms
     s.node_gain.reserve(max_nodes * F);
     s.node_bin.reserve(max_nodes * F);
     const double min_side = static_cast<double>(std::max<index_t>(1, q.min_data_in_leaf));
 
-    level_args first = level_arguments(s, batch, n_bins);
+    level_args first = level_arguments(s, batch);
     for (int level = 0; level < depth; ++level) {
         const level_args a = arguments_at(first, buffers, level);
         const int n_nodes = 1 << level;
@@ -223,7 +237,7 @@ greedy_tree context::grow_greedy(const growth_request& q) {
                         s.leaf_sums.reserve(static_cast<std::size_t>(n_slots) * D), buffers.leaf_counts,
                         reinterpret_cast<float*>(s.state.data() + 4 * static_cast<std::size_t>(n_slots)), stream);
     const std::vector<int> result = download_record(c, words);
-    return tree_from_record(result, depth, D);
+    return tree_from_record(result, q);
 }
 
 } // namespace gbrl::cuda_detail

@@ -32,10 +32,11 @@ struct level_args {
     const int* node_of;        ///< rows
     const int* counts;         ///< samples per node of this level
     int rows;
-    int n_features;
+    int n_features; ///< numeric, then categorical
+    int n_numeric;
     int n_outputs;
     int stride;     ///< 1 + D
-    int bin_stride; ///< n_bins + 1: histogram rows per feature
+    int bin_stride; ///< histogram rows per feature: the most bins of any feature
     int level;
     double* hist; ///< this level: 2^level nodes x F x bin_stride x stride
     const double* parent_hist;
@@ -103,6 +104,16 @@ __device__ inline void block_left_sides(const double* h, int j, int n_candidates
     }
 }
 
+/// The sides of categorical candidate b of histogram rows h, one-vs-rest as the CPU's scan forms
+/// them: right = bin b's row, left = total - right.
+__device__ inline void one_vs_rest_sides(const double* h, int b, const double* total, int stride, double* left,
+                                         double* right) {
+    for (int s = 0; s < stride; ++s) {
+        right[s] = h[b * stride + s];
+        left[s] = total[s] - right[s];
+    }
+}
+
 /// The criterion's score of a split from its sides: n_L |mu_L|^2 + n_R |mu_R|^2 (l2), its square root
 /// (cosine).
 __device__ inline double criterion_score(const double* left, const double* right, int n_outputs, bool cosine) {
@@ -132,17 +143,41 @@ __device__ inline void block_best(double value, int candidate, double* shared_va
 }
 
 /// A batch ready for growth on the device: its sizes and the split gradients the histograms read.
+/// c.growth.n_thresholds holds each feature's candidates (numeric: thresholds, candidates j = 0 ..
+/// n - 1, "bin > j goes right"; categorical: categories, candidates b = 1 .. n, "bin == b goes right").
 struct staged_batch {
     int rows;
-    int n_features;
+    int n_features; ///< numeric, then categorical
+    int n_numeric;
     int n_outputs;
+    int bin_stride; ///< the most bins of any feature: max(n_bins, most categories) + 1
     const float* split_gradients;
 };
 
-/// Checks the request's sizes, then enqueues: event 0; the raw gradients (and for l2 the split
-/// gradients) and the feature weights; the observations (uploaded from the host batch, or gathered
-/// from the rows of the cache kept on the device); event 1; their binning into c.growth's
-/// thresholds, n_thresholds and bins; event 2.
+/// Feature f's candidates [first, last) in its histogram rows (see staged_batch).
+struct candidate_range {
+    int first;
+    int last;
+};
+__device__ inline candidate_range candidates_of(const level_args& a, const int* n_thresholds, int f) {
+    return f < a.n_numeric ? candidate_range{0, n_thresholds[f]} : candidate_range{1, n_thresholds[f] + 1};
+}
+
+/// Whether sample bin `bin` goes right at candidate `candidate` of feature f.
+__device__ inline bool goes_right(const level_args& a, int f, int bin, int candidate) {
+    return f < a.n_numeric ? bin > candidate : bin == candidate;
+}
+
+/// The threshold bits of a chosen split (a categorical one's category is set by the host).
+__device__ inline int threshold_bits_of(const level_args& a, const float* thresholds, int n_bins, int f,
+                                        int candidate) {
+    return f < a.n_numeric ? __float_as_int(thresholds[static_cast<std::size_t>(f) * n_bins + candidate]) : 0;
+}
+
+/// Checks the request's sizes, then enqueues: event 0; the numeric observations (uploaded from the
+/// host batch, or gathered from the rows of the cache kept on the device); event 1; their binning
+/// into c.growth's thresholds, n_thresholds and bins, and the categorical bins and candidate counts
+/// after them; event 2; the raw gradients (and for l2 the split gradients) and the feature weights.
 staged_batch stage_batch(context_impl& c, const growth_request& q);
 
 /// a.hist = the level's histograms: the smaller child of every node pair from its samples (the
@@ -158,11 +193,15 @@ struct tree_buffers {
     int* counts[2];
     int* leaf_counts;
 };
-tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, int n_bins, int depth,
-                                  std::size_t record_words, std::size_t leaf_counts);
+tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, int depth, std::size_t record_words,
+                                  std::size_t leaf_counts);
 
 /// The level's arguments that do not change from level to level (the rest is set per level).
-level_args level_arguments(const growth_scratch& s, const staged_batch& batch, int n_bins);
+level_args level_arguments(const growth_scratch& s, const staged_batch& batch);
+
+/// The grown tree's condition for feature f at candidate `candidate` with the device's threshold bits
+/// (a categorical feature's: the candidate's category).
+split_condition condition_from_device(const growth_request& q, int f, int candidate, int threshold_bits);
 
 /// The arguments of one level: its node counts and histograms (the parent level's in the other buffer).
 inline level_args arguments_at(level_args a, const tree_buffers& buffers, int level) {

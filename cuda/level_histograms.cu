@@ -5,6 +5,8 @@
 
 #include "growth.cuh"
 
+#include <cstring>
+
 namespace gbrl::cuda_detail {
 
 namespace {
@@ -184,10 +186,10 @@ void enqueue_leaf_values(const float* raw, int rows, int n_outputs, const int* n
                      stream, sums, counts, n_outputs, n_leaves, values);
 }
 
-tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, int n_bins, int depth,
-                                  std::size_t record_words, std::size_t leaf_counts) {
+tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, int depth, std::size_t record_words,
+                                  std::size_t leaf_counts) {
     growth_scratch& s = c.growth;
-    const std::size_t per_node = static_cast<std::size_t>(batch.n_features) * (n_bins + 1) * (batch.n_outputs + 1);
+    const std::size_t per_node = static_cast<std::size_t>(batch.n_features) * batch.bin_stride * (batch.n_outputs + 1);
     const std::size_t max_nodes = std::size_t{1} << (depth - 1);
     s.hist.reserve(2 * max_nodes * per_node);
     s.state.reserve(record_words);
@@ -202,17 +204,29 @@ tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, in
             s.counts.data() + 2 * per_level};
 }
 
-level_args level_arguments(const growth_scratch& s, const staged_batch& batch, int n_bins) {
+level_args level_arguments(const growth_scratch& s, const staged_batch& batch) {
     level_args a{};
     a.bins = s.bins.data();
     a.gradients = batch.split_gradients;
     a.node_of = s.node_of.data();
     a.rows = batch.rows;
     a.n_features = batch.n_features;
+    a.n_numeric = batch.n_numeric;
     a.n_outputs = batch.n_outputs;
     a.stride = batch.n_outputs + 1;
-    a.bin_stride = n_bins + 1;
+    a.bin_stride = batch.bin_stride;
     return a;
+}
+
+split_condition condition_from_device(const growth_request& q, int f, int candidate, int threshold_bits) {
+    split_condition condition;
+    condition.feature = f;
+    if (f < q.n_numeric)
+        std::memcpy(&condition.threshold, &threshold_bits, sizeof(float));
+    else
+        condition.category =
+            (*q.categories)[static_cast<std::size_t>(f - q.n_numeric)][static_cast<std::size_t>(candidate - 1)];
+    return condition;
 }
 
 std::vector<int> download_record(context_impl& c, std::size_t words) {

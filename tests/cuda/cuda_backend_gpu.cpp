@@ -52,6 +52,16 @@ row_matrix gradients_of(gbrl::rng& random, const row_matrix& x, int d_out) {
     return g;
 }
 
+/// Gradients with structure in the categories (for batches without numeric features) plus noise.
+row_matrix gradients_of(gbrl::rng& random, const gbrl::code_matrix& codes, int d_out) {
+    row_matrix g = gaussian(random, codes.rows(), d_out);
+    for (index_t i = 0; i < codes.rows(); ++i)
+        for (int d = 0; d < d_out; ++d)
+            g(i, d) = 0.3f * g(i, d) + (codes(i, d % codes.cols()) == 2 ? 1.0f : -0.5f) +
+                      (codes(i, (d + 1) % codes.cols()) == 4 ? 0.7f : 0.0f);
+    return g;
+}
+
 /// ||a - b|| / ||b|| over all entries.
 double relative_error(const row_matrix& a, const row_matrix& b) {
     REQUIRE(a.rows() == b.rows());
@@ -227,7 +237,7 @@ void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, 
     for (int t = 0; t < steps; ++t) {
         const row_matrix x = gaussian(random, rows, n_numeric);
         const gbrl::code_matrix codes = random_codes(random, rows, n_categorical, 6);
-        row_matrix g = gradients_of(random, x, n_outputs);
+        row_matrix g = n_numeric > 0 ? gradients_of(random, x, n_outputs) : gradients_of(random, codes, n_outputs);
         if (spread_gradients) // magnitudes from 1e-6 to 1e3: the device's sums round unlike the CPU's
             for (index_t i = 0; i < g.rows(); ++i)
                 g.row(i) *= static_cast<float>(std::pow(10.0, 9 * random.uniform() - 6));
@@ -268,14 +278,20 @@ void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, 
 
 /// Steps on rows of a cache (the trainers' minibatches) and the cache's updates, on both backends:
 /// the same trees, the cache equal to a full predict bit for bit, and a copied cache independent.
-template <class Learner> void check_cache_steps(int n_outputs, int n_numeric, int depth) {
-    gbrl::rng random(77 + n_outputs + depth);
-    const auto settings = settings_of(n_outputs, n_numeric, 0, depth);
+template <class Learner> void check_cache_steps(int n_outputs, int n_numeric, int depth, int n_categorical = 0) {
+    gbrl::rng random(77 + n_outputs + depth + n_categorical);
+    const auto settings = settings_of(n_outputs, n_numeric, n_categorical, depth);
     cpu_ensemble<Learner> cpu(settings);
     cuda_ensemble<Learner> gpu(settings);
+    for (int c = 0; c < n_categorical; ++c)
+        for (int k = 0; k < 6; ++k) {
+            cpu.categories().encode(c, gbrl_test::label("c", k), gbrl::unseen_category::add);
+            gpu.categories().encode(c, gbrl_test::label("c", k), gbrl::unseen_category::add);
+        }
     const row_matrix rollout = gaussian(random, 3000, n_numeric);
-    auto cpu_cache = cpu.make_cache(rollout);
-    auto gpu_cache = gpu.make_cache(rollout);
+    const gbrl::code_matrix rollout_codes = random_codes(random, 3000, n_categorical, 6);
+    auto cpu_cache = cpu.make_cache(rollout, rollout_codes);
+    auto gpu_cache = gpu.make_cache(rollout, rollout_codes);
     gbrl::prediction_cache copied;
     for (int t = 0; t < 12; ++t) {
         std::vector<std::int32_t> rows;
@@ -293,7 +309,7 @@ template <class Learner> void check_cache_steps(int n_outputs, int n_numeric, in
     }
     INFO(Learner::name << " " << Learner::criterion::name << ", depth " << depth << ", outputs " << n_outputs);
     CHECK(gbrl_test::all_conditions(cpu.forest()) == gbrl_test::all_conditions(gpu.forest()));
-    const row_matrix full = gpu.predict(rollout);
+    const row_matrix full = gpu.predict(rollout, rollout_codes);
     CHECK(gbrl_test::n_different(gpu_cache.predictions(), full) == 0);
     CHECK(gbrl_test::n_different(copied.predictions(), full) == 0);
     CHECK(relative_error(gpu_cache.predictions(), cpu_cache.predictions()) <= 1e-5);
@@ -332,9 +348,19 @@ TEST_CASE("cuda: candidates after empty bins are never chosen over the ones they
     check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(3, 600, 4, 0, 5, 256, 6, 0, true);
 }
 
-TEST_CASE("cuda: batches with categorical features (host learner, device histograms) equal the CPU's", "[cuda][grow]") {
+TEST_CASE("cuda: trees on categorical features grown on the device equal the CPU's", "[cuda][grow][categorical]") {
     check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(2, 3000, 6, 2, 5, 64, 3);
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::uniform>(3, 2000, 3, 3, 4, 32, 3);
     check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(3, 4000, 5, 3, 4, 256, 3);
+    check_trees<gbrl::oblivious<gbrl::l2>, gbrl::quantile>(2, 2000, 4, 2, 5, 4, 3); // more categories than bins
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(2, 1500, 0, 3, 4, 256, 3);  // categorical only
+    check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(2, 1500, 0, 2, 3, 256, 3);
+    check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(3, 300, 3, 2, 5, 256, 3, 25); // min_data_in_leaf
+}
+
+TEST_CASE("cuda: 17 outputs take the host learner with device histograms, equal to the CPU's", "[cuda][grow]") {
+    check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(17, 2000, 5, 1, 4, 64, 2);
+    check_trees<gbrl::oblivious<gbrl::l2>, gbrl::quantile>(17, 2000, 5, 0, 3, 64, 2);
 }
 
 TEST_CASE("cuda: steps on a cache's rows and its updates keep the observations on the device",
@@ -342,6 +368,8 @@ TEST_CASE("cuda: steps on a cache's rows and its updates keep the observations o
     check_cache_steps<gbrl::oblivious<gbrl::cosine>>(3, 4, 4);
     check_cache_steps<gbrl::greedy<gbrl::l2>>(2, 5, 4);
     check_cache_steps<gbrl::greedy<gbrl::cosine>>(1, 3, 3);
+    check_cache_steps<gbrl::oblivious<gbrl::l2>>(2, 3, 4, 2); // categorical codes gathered on the host
+    check_cache_steps<gbrl::greedy<gbrl::cosine>>(3, 4, 4, 1);
 }
 
 TEST_CASE("cuda: a short PPO run on CartPole learns on the GPU", "[cuda][rl]") {

@@ -9,21 +9,25 @@
 //   condition, the leaf values, two 4-byte offsets per tree), grown geometrically and brought up to
 //   date with the newly appended trees only; prediction is tiled over (sample block x tree block)
 //   with the sums in registers.
-// - growth of oblivious and greedy trees on numeric features (quantile or uniform thresholds, l2 or
-//   cosine, mean_gradient leaves): binning, per-level histograms with the sibling by subtraction,
-//   the split scans, the best-split reductions (one per level, or one per node), the partition and
-//   the leaf values all run on the device, with one transfer back per tree.
+// - growth of oblivious and greedy trees (quantile or uniform thresholds, l2 or cosine,
+//   mean_gradient leaves, at most 16 outputs): the numeric binning, per-level histograms with the
+//   sibling by subtraction, the split scans (prefix scans for numeric features, one-vs-rest for
+//   categorical ones), the best-split reductions (one per level, or one per node), the partition
+//   and the leaf values all run on the device, with one transfer back per tree. Categorical
+//   candidates are chosen and binned on the host (they rank categories through a map per feature)
+//   and only their bins go up.
 // - prediction caches: a cache's observations and predictions are uploaded once, at its first use
 //   on the device, and kept with it (backend_attachment); updates move only the new predictions
 //   back, and steps on the cache's rows (the trainers' minibatches) only the row indices and the
-//   gradients in.
-// - batches with categorical features: binned on the host and grown by the host learner, with every
+//   gradients in (and, with categorical features, the rows' categorical bins).
+// - other settings (more outputs, histograms over the device budget): the host learner, with every
 //   histogram built on the device (the batch's bins are uploaded once per tree; each node's
 //   histogram is one round trip).
 
 #include "gbrl/backend/backend.hpp"
 #include "gbrl/backend/cache_attachment.hpp"
 #include "gbrl/core/error.hpp"
+#include "gbrl/data/binned_matrix.hpp"
 #include "gbrl/data/quantile.hpp"
 #include "gbrl/data/uniform.hpp"
 #include "gbrl/leaf/mean_gradient.hpp"
@@ -42,6 +46,7 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <vector>
 
 #if defined(GBRL_HAS_CUDA_LIBRARY)
 #define GBRL_CUDA_LIBRARY_LINKED true
@@ -71,7 +76,7 @@ template <class T> inline constexpr bool k_library_linked = GBRL_CUDA_LIBRARY_LI
 enum class criterion_kind : int { l2, cosine };
 enum class generator_kind : int { quantile, uniform };
 
-/// Everything the device needs to grow one tree from a batch of numeric features.
+/// Everything the device needs to grow one tree from a batch.
 struct growth_request {
     /// The observations: a batch in host memory (rows x n_numeric, row stride numeric_stride), or,
     /// where from_cache is set, rows of a prediction cache's observations, which stay on the device.
@@ -89,14 +94,20 @@ struct growth_request {
     int n_bins = 256;
     int max_depth = 4;
     index_t min_data_in_leaf = 0;
-    const double* feature_weights = nullptr; ///< n_numeric weights
+    /// Categorical features (after the numeric ones in the feature index space), binned on the
+    /// host as bin_categorical bins them: their bins (n_categorical x rows, feature-major) and each
+    /// feature's candidate codes (bin b >= 1 is categories[c][b - 1]).
+    index_t n_categorical = 0;
+    const std::uint16_t* categorical_bins = nullptr;
+    const std::vector<std::vector<std::int32_t>>* categories = nullptr;
+    const double* feature_weights = nullptr; ///< n_numeric + n_categorical weights
 };
 
 /// Time the device spent on the last grown tree, from device events (milliseconds).
 struct growth_timing {
-    double upload_ms = 0;   ///< copying observations and gradients to the device
+    double upload_ms = 0;   ///< copying the observations (a cache's: the rows' indices) to the device
     double binning_ms = 0;  ///< thresholds and bins
-    double growth_ms = 0;   ///< histograms, scans, partitions, leaves
+    double growth_ms = 0;   ///< the gradients' copy, histograms, scans, partitions, leaves
     double download_ms = 0; ///< the tree back to the host
 };
 
@@ -164,8 +175,9 @@ context* exchange_bound_context(context* bound) noexcept;
 void bound_build_histogram(const binned_matrix& binned, const row_matrix& split_gradients,
                            std::span<const std::int32_t> samples, histogram& out);
 
-/// Whether the histograms of a tree of these settings fit the device growth's memory budget.
-bool growth_fits_device(index_t n_numeric, index_t n_outputs, const tree_settings& settings);
+/// Whether the histograms of a tree of these settings fit the device growth's memory budget (for
+/// categorical features, at the most candidates the settings let one feature keep).
+bool growth_fits_device(index_t n_numeric, index_t n_categorical, index_t n_outputs, const tree_settings& settings);
 
 /// Whether a CUDA device can be used, and a line naming it (or saying why none can).
 bool device_available() noexcept;
@@ -182,8 +194,8 @@ constexpr bool device_generator = std::is_same_v<Generator, quantile> || std::is
 } // namespace cuda_detail
 
 /// Models backend: histograms and predictions on a CUDA device, through gbrl::cuda. An ensemble
-/// with this backend keeps a state<forest_type> (its device mirror) and grows oblivious trees on
-/// numeric features wholly on the device (see the top of this header).
+/// with this backend keeps a state<forest_type> (its device mirror) and grows its trees wholly on
+/// the device where the settings allow (see the top of this header).
 struct cuda {
     static constexpr std::string_view name = "cuda";
 
@@ -270,8 +282,8 @@ struct cuda {
     static bool grows_on_device(const feature_view& features, const tree_settings& settings, index_t n_outputs) {
         if constexpr (cuda_detail::device_criterion<typename Learner::criterion> &&
                       cuda_detail::device_generator<Generator> && std::is_same_v<Leaf, mean_gradient>)
-            return features.n_categorical() == 0 && features.n_numeric() > 0 &&
-                   cuda_detail::growth_fits_device(features.n_numeric(), n_outputs, settings);
+            return features.n_numeric() + features.n_categorical() > 0 &&
+                   cuda_detail::growth_fits_device(features.n_numeric(), features.n_categorical(), n_outputs, settings);
         else
             return false;
     }
@@ -294,6 +306,25 @@ struct cuda {
                 observations.rows() > 1 ? observations.numeric_row(1) - observations.numeric_row(0) : 0;
             request.rows = observations.rows();
             request.n_numeric = observations.n_numeric();
+        }
+        // Categorical candidates are ranked by the split gradients through a map per feature: they
+        // are chosen and binned on the host, as the CPU bins them, and only their bins go up.
+        binned_matrix categorical;
+        code_matrix gathered_codes;
+        if constexpr (std::is_same_v<Observations, cache_rows>) {
+            const index_t n_categorical = observations.observations.n_categorical();
+            if (n_categorical > 0) {
+                gathered_codes.resize(request.rows, n_categorical);
+                for (index_t k = 0; k < request.rows; ++k)
+                    for (index_t c = 0; c < n_categorical; ++c)
+                        gathered_codes(k, c) =
+                            observations.observations.code(observations.rows[static_cast<std::size_t>(k)], c);
+                bin_categorical_on_host(
+                    feature_view(nullptr, 0, gathered_codes.data(), n_categorical, request.rows, 0, n_categorical),
+                    split_gradients, settings, categorical, request);
+            }
+        } else if (observations.n_categorical() > 0) {
+            bin_categorical_on_host(observations, split_gradients, settings, categorical, request);
         }
         request.split_gradients = split_gradients.data();
         request.raw_gradients = gradients.data();
@@ -321,6 +352,21 @@ struct cuda {
     }
 
   private:
+    /// The categorical half of a device step's binning, on the host (bin_categorical of the batch's
+    /// codes): its bins and candidates go into the request, which points into binned.
+    static void bin_categorical_on_host(const feature_view& codes, const row_matrix& split_gradients,
+                                        const tree_settings& settings, binned_matrix& binned,
+                                        cuda_detail::growth_request& request) {
+        binned.rows = codes.rows();
+        binned.n_categorical = codes.n_categorical();
+        binned.bins.resize(static_cast<std::size_t>(binned.rows * binned.n_categorical));
+        bin_categorical(binned, codes, split_gradients.data(), split_gradients.cols(),
+                        settings.categorical_candidates(binned.n_categorical));
+        request.n_categorical = binned.n_categorical;
+        request.categorical_bins = binned.bins.data();
+        request.categories = &binned.categories;
+    }
+
     /// The backend the host learner grows with inside grow(): histograms from the bound batch.
     struct cuda_bound {
         static constexpr std::string_view name = "cuda";

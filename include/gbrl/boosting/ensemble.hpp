@@ -111,7 +111,7 @@ class ensemble {
     index_t step(const feature_view& features, const matrix_cref& gradients) {
         validate_features(features, false, "step");
         // Device seam (issue 5): a backend that grows this kind of tree wholly on the device (cuda:
-        // oblivious trees on numeric features) bins the batch there too.
+        // oblivious and greedy trees of the device criteria and generators) bins the batch itself.
         if constexpr (requires {
                           Backend::template grows_on_device<Learner, Generator, Leaf>(features, settings_.tree,
                                                                                       settings_.n_outputs);
@@ -266,10 +266,8 @@ class ensemble {
         row_matrix split_gradients;
         criterion_type::prepare(gradients, split_gradients);
         const tree_settings& tree = settings_.tree;
-        const index_t max_categorical = tree.max_categorical_candidates > 0
-                                            ? tree.max_categorical_candidates
-                                            : index_t{settings_.n_categorical} * tree.n_bins;
-        bin_categorical(binned, features, split_gradients.data(), settings_.n_outputs, max_categorical);
+        bin_categorical(binned, features, split_gradients.data(), settings_.n_outputs,
+                        tree.categorical_candidates(settings_.n_categorical));
         const growth_input input{binned,         split_gradients,
                                  gradients,      split_constraints{tree.min_data_in_leaf, feature_weights_},
                                  tree.max_depth, settings_.n_threads};

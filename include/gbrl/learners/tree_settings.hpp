@@ -23,6 +23,12 @@ struct tree_settings {
                         max_categorical_candidates);
     }
 
+    /// The (feature, category) candidates a batch keeps: max_categorical_candidates, or
+    /// n_categorical * n_bins where that is 0.
+    [[nodiscard]] index_t categorical_candidates(index_t n_categorical) const {
+        return max_categorical_candidates > 0 ? max_categorical_candidates : n_categorical * n_bins;
+    }
+
     friend bool operator==(const tree_settings&, const tree_settings&) = default;
     NLOHMANN_DEFINE_TYPE_INTRUSIVE_WITH_DEFAULT(tree_settings, max_depth, n_bins, min_data_in_leaf,
                                                 max_categorical_candidates)
