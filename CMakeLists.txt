@@ -53,7 +53,9 @@ if(GBRL_ENABLE_CUDA)
                                                POSITION_INDEPENDENT_CODE ON)
     target_link_libraries(gbrl_cuda PUBLIC gbrl CUDA::cudart)
     target_compile_definitions(gbrl_cuda PUBLIC GBRL_HAS_CUDA_LIBRARY)
-    target_compile_options(gbrl_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-std=c++20 --expt-relaxed-constexpr>)
+    # --fmad=false: the split scores round each product and sum as the CPU's do (nvcc fuses them by
+    # default), so equal histograms give equal scores and the same splits.
+    target_compile_options(gbrl_cuda PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-std=c++20 --expt-relaxed-constexpr --fmad=false>)
     message(STATUS "gbrl: building gbrl::cuda with ${CMAKE_CUDA_COMPILER} for CUDA architectures "
                    "${CMAKE_CUDA_ARCHITECTURES}")
   else()

@@ -227,16 +227,21 @@ staged_batch stage_batch(context_impl& c, const growth_request& q) {
     detail::require<value_error>(batch.n_outputs + 1 <= k_max_stride, "gbrl::cuda: device growth takes at most ",
                                  k_max_stride - 1, " outputs, got ", batch.n_outputs);
     std::vector<int> n_categories(static_cast<std::size_t>(q.n_categorical));
-    int most_bins = q.n_bins;
+    int most_bins = batch.n_numeric > 0 ? q.n_bins : 0;
     for (std::size_t k = 0; k < n_categories.size(); ++k) {
         n_categories[k] = static_cast<int>((*q.categories)[k].size());
         most_bins = std::max(most_bins, n_categories[k]);
     }
     batch.bin_stride = most_bins + 1;
     growth_scratch& s = c.growth;
-    // Every feature's bins and candidate counts, numeric first (the numeric binning fills its part).
+    // Every feature's bins and candidate counts, numeric first (the numeric binning fills its part),
+    // and the gradients' buffers: reserved before any work is enqueued, so that none moves under it.
     s.bins.reserve(static_cast<std::size_t>(q.rows) * batch.n_features);
     s.n_thresholds.reserve(static_cast<std::size_t>(batch.n_features));
+    s.weights.reserve(static_cast<std::size_t>(batch.n_features));
+    s.raw_gradients.reserve(static_cast<std::size_t>(q.rows) * batch.n_outputs);
+    if (q.criterion != criterion_kind::cosine)
+        s.split_gradients.reserve(static_cast<std::size_t>(q.rows) * batch.n_outputs);
     // The staging area is refilled below: no copy from it may still be in flight (a failed growth
     // can leave one). The stream is idle here in the trainers' flow, so this costs a few microseconds.
     GBRL_CUDA_CHECK(cudaStreamSynchronize(c.stream));

@@ -14,7 +14,7 @@ namespace {
 template <bool Shared>
 __global__ void sample_histogram_kernel(const std::uint16_t* bins, int rows, const int* bin_offset, const float* g,
                                         int n_outputs, const int* samples, int n_samples, int per_block, double* out) {
-    extern __shared__ float sums[];
+    extern __shared__ double sums[]; // double, as the level histograms (level_histograms.cu)
     const int f = static_cast<int>(blockIdx.x);
     const int stride = 1 + n_outputs;
     const int first_bin = bin_offset[f];
@@ -30,8 +30,8 @@ __global__ void sample_histogram_kernel(const std::uint16_t* bins, int rows, con
         const int b = bins[static_cast<std::size_t>(f) * rows + i];
         const float* gi = g + static_cast<std::size_t>(i) * n_outputs;
         if constexpr (Shared) {
-            atomicAdd(sums + b * stride, 1.0f);
-            for (int d = 0; d < n_outputs; ++d) atomicAdd(sums + b * stride + 1 + d, gi[d]);
+            atomicAdd(sums + b * stride, 1.0);
+            for (int d = 0; d < n_outputs; ++d) atomicAdd(sums + b * stride + 1 + d, static_cast<double>(gi[d]));
         } else {
             double* row = out + static_cast<std::size_t>(first_bin + b) * stride;
             atomicAdd(row, 1.0);
@@ -41,8 +41,7 @@ __global__ void sample_histogram_kernel(const std::uint16_t* bins, int rows, con
     if constexpr (Shared) {
         __syncthreads();
         for (int k = static_cast<int>(threadIdx.x); k < n_bins * stride; k += blockDim.x)
-            if (sums[k] != 0.0f)
-                atomicAdd(out + static_cast<std::size_t>(first_bin) * stride + k, static_cast<double>(sums[k]));
+            if (sums[k] != 0.0) atomicAdd(out + static_cast<std::size_t>(first_bin) * stride + k, sums[k]);
     }
 }
 
@@ -90,7 +89,7 @@ void context::build_histogram(const binned_matrix& binned, const row_matrix& spl
     GBRL_CUDA_CHECK(cudaMemsetAsync(s.hist.data(), 0, values * sizeof(double), c.stream));
     index_t widest = 0;
     for (index_t f = 0; f < binned.n_features(); ++f) widest = std::max(widest, binned.n_bins(f));
-    const std::size_t shared_bytes = static_cast<std::size_t>(widest) * stride * sizeof(float);
+    const std::size_t shared_bytes = static_cast<std::size_t>(widest) * stride * sizeof(double);
     const index_t wanted = index_t{multiprocessor_count()} * 4;
     index_t chunks = std::max<index_t>(1, wanted / std::max(F, 1));
     chunks = std::min<index_t>(chunks, (n_samples + k_rows_per_histogram_block - 1) / k_rows_per_histogram_block);

@@ -1,6 +1,6 @@
 // gbrl::cuda: the steps of tree growth that oblivious and greedy trees share: the histograms of a
-// level (shared-memory float sums per block of up to 4,096 samples, flushed once per block into
-// double sums; the larger child of each pair as its parent minus its sibling, in double) and the
+// level (shared-memory double sums per block of up to 4,096 samples, flushed once per block into
+// the level's double sums; the larger child of each pair as its parent minus its sibling, in double) and the
 // leaves' mean raw gradients.
 
 #include "growth.cuh"
@@ -16,11 +16,14 @@ __device__ inline int smaller_bit(const int* counts, int parent) {
 }
 
 /// Histograms of the smaller child of every node pair (the root at level 0). Block (feature group,
-/// sample chunk, slot group); Shared: float sums in shared memory, flushed once as double atomics.
+/// sample chunk, slot group); Shared: double sums in shared memory, flushed once as global atomics.
+/// Double, not float, block sums: float sums of gradients of spread magnitudes lose the low bits
+/// that decide between close candidates, so the device chose other splits than the CPU (which sums
+/// in double), and other ones from run to run as the atomics' order changed (docs/cuda.md).
 template <bool Shared>
 __global__ void level_histogram_kernel(level_args a, int features_per_block, int slots_per_block, int rows_per_block) {
     if (level_stopped(a)) return;
-    extern __shared__ float sums[];
+    extern __shared__ double sums[];
     const int f0 = static_cast<int>(blockIdx.x) * features_per_block;
     const int n_f = min(features_per_block, a.n_features - f0);
     const int slot0 = static_cast<int>(blockIdx.z) * slots_per_block;
@@ -47,9 +50,9 @@ __global__ void level_histogram_kernel(level_args a, int features_per_block, int
         for (int f = 0; f < n_f; ++f) {
             const int b = a.bins[static_cast<std::size_t>(f0 + f) * a.rows + i];
             if constexpr (Shared) {
-                float* row = sums + (slot - slot0) * per_slot + f * per_feature + b * a.stride;
-                atomicAdd(row, 1.0f);
-                for (int d = 0; d < a.n_outputs; ++d) atomicAdd(row + 1 + d, g[d]);
+                double* row = sums + (slot - slot0) * per_slot + f * per_feature + b * a.stride;
+                atomicAdd(row, 1.0);
+                for (int d = 0; d < a.n_outputs; ++d) atomicAdd(row + 1 + d, static_cast<double>(g[d]));
             } else {
                 double* row =
                     a.hist + static_cast<std::size_t>(node) * per_node + (f0 + f) * per_feature + b * a.stride;
@@ -61,14 +64,13 @@ __global__ void level_histogram_kernel(level_args a, int features_per_block, int
     if constexpr (Shared) {
         __syncthreads();
         for (int k = static_cast<int>(threadIdx.x); k < slots_per_block * per_slot; k += blockDim.x) {
-            const float v = sums[k];
-            if (v == 0.0f) continue;
+            const double v = sums[k];
+            if (v == 0.0) continue;
             const int slot = slot0 + k / per_slot;
             const int r = k % per_slot;
             const int node = a.level == 0 ? 0 : 2 * slot + smaller_bit(a.counts, slot);
-            atomicAdd(a.hist + static_cast<std::size_t>(node) * per_node + static_cast<std::size_t>(f0) * per_feature +
-                          r,
-                      static_cast<double>(v));
+            atomicAdd(
+                a.hist + static_cast<std::size_t>(node) * per_node + static_cast<std::size_t>(f0) * per_feature + r, v);
         }
     }
 }
@@ -89,8 +91,8 @@ __global__ void sibling_kernel(level_args a, int n_parents) {
 /// Sums of raw gradients and counts per leaf.
 __global__ void leaf_sums_kernel(const float* raw, const int* node_of, int level_base, int rows, int n_outputs,
                                  int n_leaves, double* sums, int* counts) {
-    extern __shared__ float local[]; // n_leaves x (1 + D)
-    const bool shared = static_cast<std::size_t>(n_leaves) * (1 + n_outputs) * sizeof(float) <= k_shared_budget;
+    extern __shared__ double local[]; // n_leaves x (1 + D)
+    const bool shared = static_cast<std::size_t>(n_leaves) * (1 + n_outputs) * sizeof(double) <= k_shared_budget;
     const int per = 1 + n_outputs;
     if (shared) {
         for (int k = static_cast<int>(threadIdx.x); k < n_leaves * per; k += blockDim.x) local[k] = 0;
@@ -102,8 +104,8 @@ __global__ void leaf_sums_kernel(const float* raw, const int* node_of, int level
         const int leaf = node >= 0 ? level_base + node : -1 - node;
         const float* g = raw + static_cast<std::size_t>(i) * n_outputs;
         if (shared) {
-            atomicAdd(local + leaf * per, 1.0f);
-            for (int d = 0; d < n_outputs; ++d) atomicAdd(local + leaf * per + 1 + d, g[d]);
+            atomicAdd(local + leaf * per, 1.0);
+            for (int d = 0; d < n_outputs; ++d) atomicAdd(local + leaf * per + 1 + d, static_cast<double>(g[d]));
         } else {
             atomicAdd(counts + leaf, 1);
             for (int d = 0; d < n_outputs; ++d) atomicAdd(sums + leaf * n_outputs + d, static_cast<double>(g[d]));
@@ -112,14 +114,14 @@ __global__ void leaf_sums_kernel(const float* raw, const int* node_of, int level
     if (shared) {
         __syncthreads();
         for (int k = static_cast<int>(threadIdx.x); k < n_leaves * per; k += blockDim.x) {
-            const float v = local[k];
-            if (v == 0.0f) continue;
+            const double v = local[k];
+            if (v == 0.0) continue;
             const int leaf = k / per;
             const int s = k % per;
             if (s == 0)
                 atomicAdd(counts + leaf, static_cast<int>(v));
             else
-                atomicAdd(sums + leaf * n_outputs + s - 1, static_cast<double>(v));
+                atomicAdd(sums + leaf * n_outputs + s - 1, v);
         }
     }
 }
@@ -141,7 +143,7 @@ void enqueue_level_histograms(const level_args& a, cudaStream_t stream) {
     const int slots = a.level == 0 ? 1 : n_nodes / 2;
     GBRL_CUDA_CHECK(cudaMemsetAsync(a.hist, 0, n_nodes * per_node * sizeof(double), stream));
     // Shared memory: as many features as fit with every slot; else slot groups; else global.
-    const std::size_t feature_bytes = static_cast<std::size_t>(a.bin_stride) * a.stride * sizeof(float);
+    const std::size_t feature_bytes = static_cast<std::size_t>(a.bin_stride) * a.stride * sizeof(double);
     int features_per_block = 1;
     int slots_per_block = slots;
     bool shared = true;
@@ -178,7 +180,7 @@ void enqueue_leaf_values(const float* raw, int rows, int n_outputs, const int* n
     const std::size_t n_values = static_cast<std::size_t>(n_leaves) * n_outputs;
     GBRL_CUDA_CHECK(cudaMemsetAsync(sums, 0, n_values * sizeof(double), stream));
     GBRL_CUDA_CHECK(cudaMemsetAsync(counts, 0, static_cast<std::size_t>(n_leaves) * sizeof(int), stream));
-    const std::size_t shared = static_cast<std::size_t>(n_leaves) * (1 + n_outputs) * sizeof(float);
+    const std::size_t shared = static_cast<std::size_t>(n_leaves) * (1 + n_outputs) * sizeof(double);
     GBRL_CUDA_LAUNCH(leaf_sums_kernel, dim3(blocks_for(rows, 256)), k_elementwise,
                      shared <= k_shared_budget ? shared : 0, stream, raw, node_of, level_base, rows, n_outputs,
                      n_leaves, sums, counts);

@@ -14,6 +14,7 @@
 #include <gbrl/rl/trainers/from_config.hpp>
 #include <gbrl/rl/trainers/on_policy_trainer.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <type_traits>
@@ -222,11 +223,12 @@ namespace {
 
 template <class Learner, class Generator>
 void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, int depth, int n_bins, int steps,
-                 index_t min_data_in_leaf = 0, bool spread_gradients = false) {
+                 index_t min_data_in_leaf = 0, bool spread_gradients = false, index_t max_categorical = 0) {
     gbrl::rng random(1000 + rows + n_numeric * 7 + depth);
     auto settings = settings_of(n_outputs, n_numeric, n_categorical, depth);
     settings.tree.n_bins = n_bins;
     settings.tree.min_data_in_leaf = min_data_in_leaf;
+    settings.tree.max_categorical_candidates = max_categorical;
     cpu_ensemble<Learner, Generator> cpu(settings);
     cuda_ensemble<Learner, Generator> gpu(settings);
     for (int c = 0; c < n_categorical; ++c)
@@ -237,7 +239,9 @@ void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, 
     for (int t = 0; t < steps; ++t) {
         const row_matrix x = gaussian(random, rows, n_numeric);
         const gbrl::code_matrix codes = random_codes(random, rows, n_categorical, 6);
+        // Both kinds of feature carry structure, so that both kinds of split are chosen.
         row_matrix g = n_numeric > 0 ? gradients_of(random, x, n_outputs) : gradients_of(random, codes, n_outputs);
+        if (n_numeric > 0 && n_categorical > 0) g += gradients_of(random, codes, n_outputs);
         if (spread_gradients) // magnitudes from 1e-6 to 1e3: the device's sums round unlike the CPU's
             for (index_t i = 0; i < g.rows(); ++i)
                 g.row(i) *= static_cast<float>(std::pow(10.0, 9 * random.uniform() - 6));
@@ -253,6 +257,9 @@ void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, 
         INFO("condition " << k);
         CHECK(cpu_conditions[k] == gpu_conditions[k]);
     }
+    if (n_categorical > 0) // the categorical path was taken
+        CHECK(std::any_of(gpu_conditions.begin(), gpu_conditions.end(),
+                          [&](const gbrl::split_condition& c) { return c.feature >= n_numeric; }));
     const auto& a = cpu.forest().leaf_values();
     const auto& b = gpu.forest().leaf_values();
     REQUIRE(a.size() == b.size());
@@ -299,7 +306,13 @@ template <class Learner> void check_cache_steps(int n_outputs, int n_numeric, in
             if (random.uniform() < 0.2) rows.push_back(i);
         row_matrix gathered(static_cast<index_t>(rows.size()), n_numeric);
         for (std::size_t k = 0; k < rows.size(); ++k) gathered.row(static_cast<index_t>(k)) = rollout.row(rows[k]);
-        const row_matrix g = gradients_of(random, gathered, n_outputs);
+        row_matrix g = gradients_of(random, gathered, n_outputs);
+        if (n_categorical > 0) { // structure in the rows' codes too, so that categorical splits are chosen
+            gbrl::code_matrix gathered_codes(static_cast<index_t>(rows.size()), n_categorical);
+            for (std::size_t k = 0; k < rows.size(); ++k)
+                gathered_codes.row(static_cast<index_t>(k)) = rollout_codes.row(rows[k]);
+            g += gradients_of(random, gathered_codes, n_outputs);
+        }
         cpu.step(cpu_cache, rows, g);
         gpu.step(gpu_cache, rows, g);
         cpu.update(cpu_cache);
@@ -308,7 +321,11 @@ template <class Learner> void check_cache_steps(int n_outputs, int n_numeric, in
         if (t > 5) gpu.update(copied);
     }
     INFO(Learner::name << " " << Learner::criterion::name << ", depth " << depth << ", outputs " << n_outputs);
-    CHECK(gbrl_test::all_conditions(cpu.forest()) == gbrl_test::all_conditions(gpu.forest()));
+    const auto conditions = gbrl_test::all_conditions(gpu.forest());
+    CHECK(gbrl_test::all_conditions(cpu.forest()) == conditions);
+    if (n_categorical > 0)
+        CHECK(std::any_of(conditions.begin(), conditions.end(),
+                          [&](const gbrl::split_condition& c) { return c.feature >= n_numeric; }));
     const row_matrix full = gpu.predict(rollout, rollout_codes);
     CHECK(gbrl_test::n_different(gpu_cache.predictions(), full) == 0);
     CHECK(gbrl_test::n_different(copied.predictions(), full) == 0);
@@ -352,13 +369,21 @@ TEST_CASE("cuda: trees on categorical features grown on the device equal the CPU
     check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(2, 3000, 6, 2, 5, 64, 3);
     check_trees<gbrl::greedy<gbrl::l2>, gbrl::uniform>(3, 2000, 3, 3, 4, 32, 3);
     check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(3, 4000, 5, 3, 4, 256, 3);
-    check_trees<gbrl::oblivious<gbrl::l2>, gbrl::quantile>(2, 2000, 4, 2, 5, 4, 3); // more categories than bins
-    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(2, 1500, 0, 3, 4, 256, 3);  // categorical only
+    // More categories than bins: every category kept, so the histograms have 7 rows a feature, not 5.
+    check_trees<gbrl::oblivious<gbrl::l2>, gbrl::quantile>(2, 2000, 4, 2, 5, 4, 3, 0, false, 12);
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(2, 2000, 4, 2, 4, 4, 3, 0, false, 12);
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(2, 1500, 0, 3, 4, 256, 3); // categorical only
     check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(2, 1500, 0, 2, 3, 256, 3);
     check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(3, 300, 3, 2, 5, 256, 3, 25); // min_data_in_leaf
 }
 
 TEST_CASE("cuda: 17 outputs take the host learner with device histograms, equal to the CPU's", "[cuda][grow]") {
+    const row_matrix x(10, 5);
+    const gbrl::code_matrix codes(10, 1);
+    CHECK_FALSE(gbrl::cuda::grows_on_device<gbrl::greedy<gbrl::cosine>, gbrl::quantile, gbrl::mean_gradient>(
+        gbrl::feature_view::of(x, codes), settings_of(17, 5, 1, 4).tree, 17));
+    CHECK(gbrl::cuda::grows_on_device<gbrl::greedy<gbrl::cosine>, gbrl::quantile, gbrl::mean_gradient>(
+        gbrl::feature_view::of(x, codes), settings_of(16, 5, 1, 4).tree, 16));
     check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(17, 2000, 5, 1, 4, 64, 2);
     check_trees<gbrl::oblivious<gbrl::l2>, gbrl::quantile>(17, 2000, 5, 0, 3, 64, 2);
 }
