@@ -76,10 +76,11 @@ __global__ void node_scan_kernel(level_args a, const int* n_thresholds, const do
         }
     };
     if (f >= a.n_numeric) { // categorical: every candidate b = 1 .. n, one-vs-rest
+        const int2 mirror = block_mirrored_pair(h, n_candidates, a.stride, reduce_storage);
         for (int b = 1 + static_cast<int>(threadIdx.x); b <= n_candidates; b += k_scan_threads) {
             double left[k_max_stride];
             double right[k_max_stride];
-            one_vs_rest_sides(h, b, total, a.stride, left, right);
+            one_vs_rest_sides(h, b == mirror.y ? mirror.x : b, total, a.stride, left, right);
             consider(b, left, right);
         }
         block_best(best, best_j, thread_gain, thread_bin, best_gain + out, best_bin + out);

@@ -61,10 +61,11 @@ __global__ void level_node_scores_kernel(level_args a, const int* n_thresholds, 
                                           (left[0] > 0 && right[0] > 0 ? 2 : 0));
     };
     if (f >= a.n_numeric) { // categorical: every candidate b = 1 .. n, one-vs-rest
+        const int2 mirror = block_mirrored_pair(h, n_candidates, a.stride, reduce_storage);
         for (int b = 1 + static_cast<int>(threadIdx.x); b <= n_candidates; b += k_scan_threads) {
             double left[k_max_stride];
             double right[k_max_stride];
-            one_vs_rest_sides(h, b, total, a.stride, left, right);
+            one_vs_rest_sides(h, b == mirror.y ? mirror.x : b, total, a.stride, left, right);
             node_scores[out + b] = weight * criterion_score(left, right, a.n_outputs, cosine);
             node_flags[out + b] = flags_of(left, right);
         }

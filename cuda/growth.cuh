@@ -114,6 +114,35 @@ __device__ inline void one_vs_rest_sides(const double* h, int b, const double* t
     }
 }
 
+/// The categorical candidates of histogram rows h (bins 0 .. n_candidates) that split the node the
+/// same way, as the CPU's mirrored_candidates finds them: (lower, upper) where bin 0 is empty and
+/// exactly two candidate bins hold samples, else (-1, -1). The upper one is scored with the lower
+/// one's sides, so that the two tie exactly. Every thread of the block calls it and gets the pair.
+__device__ inline int2 block_mirrored_pair(const double* h, int n_candidates, int stride,
+                                           block_reduce::TempStorage& storage) {
+    __shared__ int2 pair;
+    double held = 0;
+    double lowest = INFINITY;
+    double highest = -INFINITY;
+    for (int b = 1 + static_cast<int>(threadIdx.x); b <= n_candidates; b += k_scan_threads)
+        if (h[b * stride] != 0.0) {
+            held += 1;
+            lowest = fmin(lowest, static_cast<double>(b));
+            highest = fmax(highest, static_cast<double>(b));
+        }
+    const double n_held = block_reduce(storage).Sum(held);
+    __syncthreads();
+    const double low = block_reduce(storage).Reduce(lowest, ::cuda::minimum<>{});
+    __syncthreads();
+    const double high = block_reduce(storage).Reduce(highest, ::cuda::maximum<>{});
+    if (threadIdx.x == 0)
+        pair = n_candidates >= 2 && h[0] == 0.0 && n_held == 2.0
+                   ? make_int2(static_cast<int>(low), static_cast<int>(high))
+                   : make_int2(-1, -1);
+    __syncthreads();
+    return pair;
+}
+
 /// The criterion's score of a split from its sides: n_L |mu_L|^2 + n_R |mu_R|^2 (l2), its square root
 /// (cosine).
 __device__ inline double criterion_score(const double* left, const double* right, int n_outputs, bool cosine) {

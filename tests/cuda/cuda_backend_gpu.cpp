@@ -58,7 +58,7 @@ row_matrix gradients_of(gbrl::rng& random, const gbrl::code_matrix& codes, int d
     row_matrix g = gaussian(random, codes.rows(), d_out);
     for (index_t i = 0; i < codes.rows(); ++i)
         for (int d = 0; d < d_out; ++d)
-            g(i, d) = 0.3f * g(i, d) + (codes(i, d % codes.cols()) == 2 ? 1.0f : -0.5f) +
+            g(i, d) = 0.3f * g(i, d) + (codes(i, d % codes.cols()) == 1 ? 1.0f : -0.5f) +
                       (codes(i, (d + 1) % codes.cols()) == 4 ? 0.7f : 0.0f);
     return g;
 }
@@ -223,7 +223,8 @@ namespace {
 
 template <class Learner, class Generator>
 void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, int depth, int n_bins, int steps,
-                 index_t min_data_in_leaf = 0, bool spread_gradients = false, index_t max_categorical = 0) {
+                 index_t min_data_in_leaf = 0, bool spread_gradients = false, index_t max_categorical = 0,
+                 int n_categories = 6) {
     gbrl::rng random(1000 + rows + n_numeric * 7 + depth);
     auto settings = settings_of(n_outputs, n_numeric, n_categorical, depth);
     settings.tree.n_bins = n_bins;
@@ -232,13 +233,13 @@ void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, 
     cpu_ensemble<Learner, Generator> cpu(settings);
     cuda_ensemble<Learner, Generator> gpu(settings);
     for (int c = 0; c < n_categorical; ++c)
-        for (int k = 0; k < 6; ++k) {
+        for (int k = 0; k < n_categories; ++k) {
             cpu.categories().encode(c, gbrl_test::label("c", k), gbrl::unseen_category::add);
             gpu.categories().encode(c, gbrl_test::label("c", k), gbrl::unseen_category::add);
         }
     for (int t = 0; t < steps; ++t) {
         const row_matrix x = gaussian(random, rows, n_numeric);
-        const gbrl::code_matrix codes = random_codes(random, rows, n_categorical, 6);
+        const gbrl::code_matrix codes = random_codes(random, rows, n_categorical, n_categories);
         // Both kinds of feature carry structure, so that both kinds of split are chosen.
         row_matrix g = n_numeric > 0 ? gradients_of(random, x, n_outputs) : gradients_of(random, codes, n_outputs);
         if (n_numeric > 0 && n_categorical > 0) g += gradients_of(random, codes, n_outputs);
@@ -279,7 +280,7 @@ void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, 
         CHECK(cpu.forest().node_begin() == gpu.forest().node_begin());
     }
     const row_matrix probe = gaussian(random, 1000, n_numeric);
-    const gbrl::code_matrix probe_codes = random_codes(random, 1000, n_categorical, 6);
+    const gbrl::code_matrix probe_codes = random_codes(random, 1000, n_categorical, n_categories);
     CHECK(relative_error(gpu.predict(probe, probe_codes), cpu.predict(probe, probe_codes)) <= 1e-5);
 }
 
@@ -375,6 +376,10 @@ TEST_CASE("cuda: trees on categorical features grown on the device equal the CPU
     check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(2, 1500, 0, 3, 4, 256, 3); // categorical only
     check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(2, 1500, 0, 2, 3, 256, 3);
     check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(3, 300, 3, 2, 5, 256, 3, 25); // min_data_in_leaf
+    // Two categories a feature, both candidates: bin 0 is empty, so the two candidates mirror each
+    // other in every node, and only the exact tie of mirrored_candidates makes the choice the CPU's.
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(2, 2000, 3, 2, 4, 64, 3, 0, false, 0, 2);
+    check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(3, 2000, 3, 2, 4, 64, 3, 0, false, 0, 2);
 }
 
 TEST_CASE("cuda: 17 outputs take the host learner with device histograms, equal to the CPU's", "[cuda][grow]") {

@@ -82,6 +82,7 @@ TEMPLATE_LIST_TEST_CASE("every candidate's histogram score equals the brute-forc
     int n_candidates_checked = 0;
     int n_categorical_checked = 0;
     int n_repeats_checked = 0;
+    int n_mirrors_checked = 0;
     for (int trial = 0; trial < 30; ++trial) {
         const index_t n_outputs = trial % 2 == 0 ? 1 : 3;
         const index_t rows = 40 + static_cast<index_t>(random.below(160));
@@ -131,6 +132,11 @@ TEMPLATE_LIST_TEST_CASE("every candidate's histogram score equals the brute-forc
                     }
                 };
                 std::size_t previous_left = 0;
+                // A mirrored upper candidate has the lower one's sides: its own, swapped.
+                const gbrl::mirrored_pair mirror =
+                    categorical ? gbrl::mirrored_candidates(hist, binned.bin_offset[f], binned.n_bins(f))
+                                : gbrl::mirrored_pair{};
+                double mirror_score = 0;
                 gbrl::scan_feature(
                     hist, binned, f, total.data(), scratch.data(),
                     [&](index_t candidate, const double* left, const double* right) {
@@ -138,10 +144,16 @@ TEMPLATE_LIST_TEST_CASE("every candidate's histogram score equals the brute-forc
                         std::vector<std::int32_t> l;
                         std::vector<std::int32_t> r;
                         sides(candidate, l, r);
+                        if (candidate == mirror.upper) {
+                            std::swap(l, r);
+                            ++n_mirrors_checked;
+                        }
                         previous_left = l.size();
                         REQUIRE(left[0] == static_cast<double>(l.size()));
                         REQUIRE(right[0] == static_cast<double>(r.size()));
                         const double score = Criterion::score(left, right, n_outputs);
+                        if (candidate == mirror.lower) mirror_score = score;
+                        if (candidate == mirror.upper) CHECK(score == mirror_score); // an exact tie
                         const double expected = reference_score<Criterion>(g, l, r);
                         INFO("feature " << f << " candidate " << candidate << " n_L " << l.size() << " n_R " << r.size()
                                         << ": histogram score " << score << ", brute-force score " << expected);
@@ -174,6 +186,7 @@ TEMPLATE_LIST_TEST_CASE("every candidate's histogram score equals the brute-forc
     }
     CHECK(n_candidates_checked > 3000);
     CHECK(n_repeats_checked > 1000);
+    CHECK(n_mirrors_checked >= 5);
     CHECK(n_categorical_checked > 200);
 }
 

@@ -21,13 +21,32 @@ struct split_choice {
     [[nodiscard]] bool found() const { return feature >= 0; }
 };
 
+/// The two candidate bins of a categorical feature that split a node the same way (lower, upper),
+/// or (-1, -1): where its bin 0 (the categories that are not candidates) is empty and exactly two
+/// candidate bins hold samples.
+struct mirrored_pair {
+    index_t lower = -1;
+    index_t upper = -1;
+};
+inline mirrored_pair mirrored_candidates(const histogram& hist, index_t first, index_t n_bins) {
+    if (n_bins < 3 || hist.row(first)[0] != 0) return {};
+    mirrored_pair held;
+    for (index_t b = 1; b < n_bins; ++b) {
+        if (hist.row(first + b)[0] == 0) continue;
+        if (held.upper >= 0) return {}; // a third
+        (held.lower < 0 ? held.lower : held.upper) = b;
+    }
+    return held.upper >= 0 ? held : mirrored_pair{};
+}
+
 /// Calls visit(candidate, left, right) for every candidate of one feature, with left and right the
 /// [count, sums...] statistics of the two sides, except that a numeric candidate after an empty bin
 /// has the sides of the candidate before it, and gets repeat(candidate) instead: with many bins and
 /// few samples in a node most bins are empty, and scoring them again is most of the scan. An empty
 /// bin adds nothing to the prefix sums, not even the rounding residue a histogram made by
-/// subtraction can leave in it. total is the node's [count, sums...] (node_total); scratch must hold
-/// 2 (D + 1) doubles.
+/// subtraction can leave in it. A categorical candidate that splits the node as a lower one does
+/// (mirrored_candidates) has that one's sides. total is the node's [count, sums...] (node_total);
+/// scratch must hold 2 (D + 1) doubles.
 template <class Visit, class Repeat>
 void scan_feature(const histogram& hist, const binned_matrix& binned, index_t feature, const double* total,
                   double* scratch, Visit&& visit, Repeat&& repeat) {
@@ -51,8 +70,13 @@ void scan_feature(const histogram& hist, const binned_matrix& binned, index_t fe
             visit(j, static_cast<const double*>(left), static_cast<const double*>(right));
         }
     } else {
+        // Where bin 0 is empty and exactly two candidate bins hold the node's samples, the two
+        // candidates are one split with its sides swapped: the upper one takes the lower one's
+        // sides, so the two tie exactly (not up to the subtraction's rounding) and the lower one
+        // wins wherever ties are broken, on every backend.
+        const mirrored_pair mirror = mirrored_candidates(hist, first, n_bins);
         for (index_t b = 1; b < n_bins; ++b) {
-            const double* row = hist.row(first + b);
+            const double* row = hist.row(first + (b == mirror.upper ? mirror.lower : b));
             for (index_t k = 0; k < stride; ++k) left[k] = total[k] - row[k];
             visit(b, static_cast<const double*>(left), row);
         }
