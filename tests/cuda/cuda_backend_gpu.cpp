@@ -221,6 +221,15 @@ TEST_CASE("cuda: histograms equal the CPU's within float summation", "[cuda][his
 
 namespace {
 
+/// Categories "c0" .. of each categorical feature in both ensembles, so that codes 0 .. n - 1 are theirs.
+template <class Cpu, class Gpu> void encode_categories(Cpu& cpu, Gpu& gpu, int n_categorical, int n_categories) {
+    for (int c = 0; c < n_categorical; ++c)
+        for (int k = 0; k < n_categories; ++k) {
+            cpu.categories().encode(c, gbrl_test::label("c", k), gbrl::unseen_category::add);
+            gpu.categories().encode(c, gbrl_test::label("c", k), gbrl::unseen_category::add);
+        }
+}
+
 template <class Learner, class Generator>
 void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, int depth, int n_bins, int steps,
                  index_t min_data_in_leaf = 0, bool spread_gradients = false, index_t max_categorical = 0,
@@ -232,11 +241,7 @@ void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, 
     settings.tree.max_categorical_candidates = max_categorical;
     cpu_ensemble<Learner, Generator> cpu(settings);
     cuda_ensemble<Learner, Generator> gpu(settings);
-    for (int c = 0; c < n_categorical; ++c)
-        for (int k = 0; k < n_categories; ++k) {
-            cpu.categories().encode(c, gbrl_test::label("c", k), gbrl::unseen_category::add);
-            gpu.categories().encode(c, gbrl_test::label("c", k), gbrl::unseen_category::add);
-        }
+    encode_categories(cpu, gpu, n_categorical, n_categories);
     for (int t = 0; t < steps; ++t) {
         const row_matrix x = gaussian(random, rows, n_numeric);
         const gbrl::code_matrix codes = random_codes(random, rows, n_categorical, n_categories);
@@ -291,11 +296,7 @@ template <class Learner> void check_cache_steps(int n_outputs, int n_numeric, in
     const auto settings = settings_of(n_outputs, n_numeric, n_categorical, depth);
     cpu_ensemble<Learner> cpu(settings);
     cuda_ensemble<Learner> gpu(settings);
-    for (int c = 0; c < n_categorical; ++c)
-        for (int k = 0; k < 6; ++k) {
-            cpu.categories().encode(c, gbrl_test::label("c", k), gbrl::unseen_category::add);
-            gpu.categories().encode(c, gbrl_test::label("c", k), gbrl::unseen_category::add);
-        }
+    encode_categories(cpu, gpu, n_categorical, 6);
     const row_matrix rollout = gaussian(random, 3000, n_numeric);
     const gbrl::code_matrix rollout_codes = random_codes(random, 3000, n_categorical, 6);
     auto cpu_cache = cpu.make_cache(rollout, rollout_codes);
