@@ -341,8 +341,11 @@ TEST_CASE("cuda: oblivious trees grown on the device equal the CPU's", "[cuda][g
     check_trees<gbrl::oblivious<gbrl::l2>, gbrl::quantile>(3, 5000, 8, 0, 4, 256, 5);
     check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::uniform>(2, 3000, 6, 0, 5, 64, 4);
     check_trees<gbrl::oblivious<gbrl::l2>, gbrl::uniform>(1, 3000, 6, 0, 3, 32, 4);
-    check_trees<gbrl::oblivious<gbrl::l2>, gbrl::quantile>(3, 70000, 16, 0, 6, 256, 2);      // slot groups
-    check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(4, 2000, 5, 0, 4, 1000, 2);   // wide bins: global sums
+    check_trees<gbrl::oblivious<gbrl::l2>, gbrl::quantile>(3, 70000, 16, 0, 6, 256, 2); // slot groups
+    check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(4, 2000, 5, 0, 4, 1000,
+                                                               2); // wide bins: a feature a block
+    // 1,001 bins x 8 doubles = 64 KB a feature, more than a block's shared budget: global sums.
+    check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(7, 2000, 5, 0, 4, 1000, 2);
     check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(3, 200, 4, 0, 4, 256, 3, 30); // min_data_in_leaf
     check_trees<gbrl::oblivious<gbrl::cosine>, gbrl::quantile>(3, 5, 2, 0, 4, 256, 2);       // stops early
 }
@@ -352,9 +355,10 @@ TEST_CASE("cuda: greedy trees grown on the device equal the CPU's", "[cuda][grow
     check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(3, 5000, 8, 0, 4, 256, 5);
     check_trees<gbrl::greedy<gbrl::cosine>, gbrl::uniform>(2, 3000, 6, 0, 5, 64, 4);
     check_trees<gbrl::greedy<gbrl::l2>, gbrl::uniform>(1, 3000, 6, 0, 3, 32, 4);
-    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(2, 4000, 5, 0, 1, 256, 3);        // a stump
-    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(3, 70000, 16, 0, 6, 256, 2);      // slot groups
-    check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(4, 2000, 5, 0, 4, 1000, 2);   // wide bins: global sums
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(2, 4000, 5, 0, 1, 256, 3);      // a stump
+    check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(3, 70000, 16, 0, 6, 256, 2);    // slot groups
+    check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(4, 2000, 5, 0, 4, 1000, 2); // wide bins: a feature a block
+    check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(7, 2000, 5, 0, 4, 1000, 2); // global sums, as above
     check_trees<gbrl::greedy<gbrl::cosine>, gbrl::quantile>(3, 300, 4, 0, 6, 256, 4, 40); // leaves close early
     check_trees<gbrl::greedy<gbrl::l2>, gbrl::quantile>(3, 5, 2, 0, 4, 256, 2);           // stops early
 }
