@@ -200,12 +200,13 @@ struct growth_scratch {
     device_buffer<std::int32_t> counts; ///< per node of the next level
     device_buffer<double>
         level_score; ///< oblivious: the scores per (node, feature, candidate), then the best per feature
-    device_buffer<std::int32_t> state; ///< chosen features/bins per level, flags
+    device_buffer<unsigned char> node_flags; ///< oblivious: the side flags per (node, feature, candidate)
+    device_buffer<std::int32_t> state;       ///< chosen features/bins per level, flags
     device_buffer<double> leaf_sums;
     device_buffer<std::int32_t> samples;
     device_buffer<std::int32_t> rows_of;  ///< a step on cache rows: the rows, uploaded
     device_buffer<double> node_gain;      ///< greedy: best gain per (node, feature) of a level
-    device_buffer<std::int32_t> node_bin; ///< greedy: its candidate (-1: none)
+    device_buffer<std::int32_t> node_bin; ///< its candidate (-1: none); oblivious: the best per feature
 };
 
 /// Copies a host matrix (rows x cols, row stride in elements) to a dense device matrix.

@@ -205,10 +205,10 @@ oblivious_tree context::grow_oblivious(const growth_request& q) {
     s.level_score.reserve(per_level + F);
     double* node_scores = s.level_score.data();
     double* best_score = s.level_score.data() + per_level;
-    s.samples.reserve(static_cast<std::size_t>(F) + 1 + F); // (quantile offsets first)
-    int* best_bin = s.samples.data() + F + 1;
-    s.sort_temp.reserve(per_level, false);
-    device_buffer<unsigned char>& node_flags = s.sort_temp; // free after the sort
+    // Buffers of their own, not the binning's (its sort may still be running: reserving one of those
+    // would free it under the sort).
+    int* best_bin = s.node_bin.reserve(static_cast<std::size_t>(F));
+    unsigned char* node_flags = s.node_flags.reserve(per_level);
     tree_record record{s.state.data(), depth, D};
 
     level_args first = level_arguments(s, batch);
@@ -218,9 +218,9 @@ oblivious_tree context::grow_oblivious(const growth_request& q) {
         enqueue_level_histograms(a, stream);
         GBRL_CUDA_LAUNCH(level_node_scores_kernel, dim3(F, 1u << level), k_scan, 0, stream, a, s.n_thresholds.data(),
                          s.weights.data(), q.criterion == criterion_kind::cosine,
-                         static_cast<double>(q.min_data_in_leaf), node_scores, node_flags.data());
+                         static_cast<double>(q.min_data_in_leaf), node_scores, node_flags);
         GBRL_CUDA_LAUNCH(level_feature_best_kernel, dim3(F), k_scan, 0, stream, a, s.n_thresholds.data(), node_scores,
-                         node_flags.data(), best_score, best_bin);
+                         node_flags, best_score, best_bin);
         GBRL_CUDA_LAUNCH(choose_split_kernel, dim3(1), launch_shape{32, 0}, 0, stream, record, a, best_score, best_bin,
                          s.thresholds.data(), n_bins);
         const next_level next = clear_next_level(buffers, level, stream);
