@@ -30,4 +30,8 @@ endif()
 if(TARGET gbrl::cuda)
   add_executable(gbrl_bench_cuda gbrl_bench_cuda.cpp)
   target_link_libraries(gbrl_bench_cuda PRIVATE gbrl::cuda gbrl::gbrl gbrl_warnings CLI11::CLI11)
+  # The card's atomic-add rates by type, in the level histograms' shape (docs/cuda.md).
+  add_executable(gbrl_bench_atomics gbrl_bench_atomics.cu)
+  set_target_properties(gbrl_bench_atomics PROPERTIES CUDA_STANDARD 17 CUDA_STANDARD_REQUIRED ON)
+  target_link_libraries(gbrl_bench_atomics PRIVATE CUDA::cudart)
 endif()

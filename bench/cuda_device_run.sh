@@ -17,7 +17,7 @@ stages=" $* "
 tar -xzf build/device-deps/deps.tar.gz -C / 2>/dev/null
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm --format=csv 
 targets="gbrl_cuda_tests"
-[[ $stages == *" bench "* || $stages == *" ppo "* || $stages == *" profile "* ]] && targets="$targets gbrl_bench_cuda gbrl_train"
+[[ $stages == *" bench "* || $stages == *" ppo "* || $stages == *" profile "* ]] && targets="$targets gbrl_bench_cuda gbrl_bench_atomics gbrl_train"
 # A warm machine keeps build/dev from an earlier call, and the copied sources may carry older
 # timestamps than its objects: touch them so that nothing stale is linked (a fresh machine builds all anyway).
 find cuda include tests bench examples -type f -exec touch {} +
@@ -30,6 +30,12 @@ if [[ $stages == *" tests "* ]]; then
 fi
 if [[ $stages == *" bench "* ]]; then
   timeout 200 build/dev/bench/gbrl_bench_cuda --out "$OUT/cuda.json" 2>&1 | tee "$OUT/bench.log" | tail -40
+  timeout 60 build/dev/bench/gbrl_bench_atomics --out "$OUT/atomics.json" 2>&1 | tee "$OUT/atomics.log"
+  # Which instructions the shared-memory adds compile to (a native ATOMS.ADD or a compare-and-swap loop).
+  cuobjdump=$(command -v cuobjdump || echo /usr/local/cuda/bin/cuobjdump)
+  [[ -x $cuobjdump ]] && "$cuobjdump" -sass build/dev/bench/gbrl_bench_atomics > "$OUT/atomics.sass" 2>&1 &&
+    awk '/Function :/ {name = $3} match($0, /(ATOMS|ATOMG|ATOM|RED)\.[A-Z0-9.]+/) {print name, substr($0, RSTART, RLENGTH)}' \
+      "$OUT/atomics.sass" | sort | uniq -c
 fi
 if [[ $stages == *" profile "* ]]; then
   # Per-kernel device time of tree growth (ncu replays each kernel; clocks left as they are).
