@@ -24,6 +24,7 @@ find cuda include tests bench examples -type f -exec touch {} +
 cmake -S . -B build/dev -DCMAKE_BUILD_TYPE=Release -DGBRL_INSTALL=OFF > /tmp/configure.log 2>&1 || { tail -30 /tmp/configure.log; exit 1; }
 grep "gbrl:" /tmp/configure.log
 cmake --build build/dev -j16 --target $targets > /tmp/build.log 2>&1 || { grep -E "error" /tmp/build.log | head -40; exit 1; }
+echo "built at ${SECONDS}s"
 if [[ $stages == *" tests "* ]]; then
   timeout 200 build/dev/tests/gbrl_cuda_tests --durations yes > "$OUT/tests.log" 2>&1
   echo "gpu tests rc=$?"; grep -E "passed|failed|FAILED|SKIPPED|on NVIDIA|with expansion|REQUIRE|CHECK|mean return|s: cuda" "$OUT/tests.log" | head -60

@@ -6,10 +6,10 @@
 // The kernel has the shape of cuda/level_histograms.cu at level 0 of the benchmark's fit
 // (N = 65,536 rows, F = 64 features, 257 bins a feature, D = 3 outputs, so 4 atomic adds per
 // (sample, feature)): blocks of (feature group, sample chunk), sums in shared memory, flushed with
-// global atomics. It runs with int32, float, double and uint64 sums, with the same work but no
-// atomics (the loop's floor: bins and gradients read, sums in registers), and with the flush alone.
-// Bins are uniform random, as quantile bins are. Times are medians of 21 launches (CUDA events);
-// ratios are against the int32 kernel of the same run.
+// global atomics. It runs with int32, float, double and uint64 sums, uint64 sums made of two 32-bit adds, with the same
+// work but no atomics (the loop's floor: bins and gradients read, sums in registers), and with the flush alone. Bins
+// are uniform random, as quantile bins are. Times are medians of 21 launches (CUDA events); ratios are against the
+// int32 kernel of the same run.
 
 #include <cuda_runtime.h>
 
@@ -21,6 +21,7 @@
 #include <random>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -48,7 +49,19 @@ template <class T> __device__ T as_sum(float g) {
         return static_cast<T>(static_cast<long long>(g * 1048576.0f)); // 2^20 (wraps as integers do)
 }
 
-enum class mode { atomics, registers_only, flush_only };
+/// A 64-bit add into two 32-bit words (low first) with two native 32-bit atomics: the low word's
+/// carry goes into the high word. The sum is exact modulo 2^64 in any order, so fixed-point sums
+/// made this way are the same from run to run.
+__device__ inline void add_two_words(unsigned long long* sum, unsigned long long x) {
+    auto* words = reinterpret_cast<unsigned*>(sum);
+    const auto low = static_cast<unsigned>(x);
+    const unsigned old = atomicAdd(words, low);
+    const unsigned high = static_cast<unsigned>(x >> 32) + (old + low < old ? 1u : 0u);
+    if (high != 0) atomicAdd(words + 1, high);
+}
+
+// atomics: atomicAdd of T; two_words: add_two_words (T = unsigned long long, fixed point).
+enum class mode { atomics, two_words, registers_only, flush_only };
 
 template <class T, mode Mode>
 __global__ void level_histogram(const std::uint16_t* bins, const float* gradients, int features_per_block,
@@ -72,6 +85,9 @@ __global__ void level_histogram(const std::uint16_t* bins, const float* gradient
                 if constexpr (Mode == mode::atomics) {
                     atomicAdd(row, T{1});
                     for (int d = 0; d < k_outputs; ++d) atomicAdd(row + 1 + d, as_sum<T>(g[d]));
+                } else if constexpr (Mode == mode::two_words) {
+                    add_two_words(row, 1);
+                    for (int d = 0; d < k_outputs; ++d) add_two_words(row + 1 + d, as_sum<T>(g[d]));
                 } else {
                     kept += static_cast<T>(b);
                     for (int d = 0; d < k_outputs; ++d) kept += as_sum<T>(g[d]);
@@ -95,7 +111,8 @@ struct result {
     std::string name;
     double ms;
     double shared_atomics;
-    double global_atomics; // at most: the flush skips sums that stayed zero
+    double global_atomics;                // at most: the flush skips sums that stayed zero
+    std::vector<unsigned char> histogram; // the last launch's sums, as bytes
 };
 
 template <class T, mode Mode> result time_kernel(const char* name, const std::uint16_t* bins, const float* gradients) {
@@ -129,12 +146,15 @@ template <class T, mode Mode> result time_kernel(const char* name, const std::ui
         if (k >= 2) times.push_back(ms); // two warm-up launches
     }
     std::sort(times.begin(), times.end());
+    std::vector<unsigned char> histogram(hist_values * sizeof(T));
+    check(cudaMemcpy(histogram.data(), hist, histogram.size(), cudaMemcpyDeviceToHost), "cudaMemcpy");
     check(cudaFree(hist), "cudaFree");
     check(cudaEventDestroy(start), "cudaEventDestroy");
     check(cudaEventDestroy(stop), "cudaEventDestroy");
-    const double atomics = Mode == mode::atomics ? static_cast<double>(k_rows) * k_features * k_values : 0.0;
+    const bool adds = Mode == mode::atomics || Mode == mode::two_words;
+    const double atomics = adds ? static_cast<double>(k_rows) * k_features * k_values : 0.0;
     const double flushed = static_cast<double>(chunks) * hist_values;
-    return {name, times[times.size() / 2], atomics, flushed};
+    return {name, times[times.size() / 2], atomics, flushed, std::move(histogram)};
 }
 
 } // namespace
@@ -172,6 +192,8 @@ int main(int argc, char** argv) {
     results.push_back(time_kernel<double, mode::atomics>("shared double sums", device_bins, device_gradients));
     results.push_back(
         time_kernel<unsigned long long, mode::atomics>("shared uint64 sums", device_bins, device_gradients));
+    results.push_back(time_kernel<unsigned long long, mode::two_words>("shared uint64 as two uint32 adds", device_bins,
+                                                                       device_gradients));
     results.push_back(
         time_kernel<float, mode::registers_only>("no atomics (float, registers)", device_bins, device_gradients));
     results.push_back(
@@ -181,7 +203,7 @@ int main(int argc, char** argv) {
 
     std::printf("%s, %d SMs, %.2f GHz peak; one level-0 histogram: N %d, F %d, %d bins, D %d\n", properties.name, sms,
                 clock_khz / 1e6, k_rows, k_features, k_bin_stride, k_outputs);
-    std::printf("%-32s %10s %9s %24s %18s\n", "kernel", "ms", "/ int32", "shared atomics/SM/clock", "flush atomics/ns");
+    std::printf("%-32s %10s %9s %24s %18s\n", "kernel", "ms", "/ int32", "shared adds/SM/clock", "flush atomics/ns");
     const double baseline = results.front().ms;
     std::ofstream json;
     if (!out.empty()) json.open(out);
@@ -199,7 +221,11 @@ int main(int argc, char** argv) {
                  << ", \"ratio_to_int32\": " << r.ms / baseline << ", \"shared_atomics_per_sm_clock\": " << per_sm_clock
                  << ", \"global_atomics_at_most\": " << r.global_atomics << "}";
     }
-    if (json) json << "]}\n";
+    // The two-word sums must equal the native 64-bit ones bit for bit (integer sums in any order).
+    const bool two_words_exact = results[3].histogram == results[4].histogram;
+    std::printf("uint64 sums from two 32-bit adds equal the 64-bit atomics' sums: %s\n",
+                two_words_exact ? "yes" : "NO");
+    if (json) json << "], \"two_words_exact\": " << (two_words_exact ? "true" : "false") << "}\n";
     check(cudaFree(device_bins), "cudaFree");
     check(cudaFree(device_gradients), "cudaFree");
     return 0;

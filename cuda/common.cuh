@@ -73,8 +73,7 @@ template <class T> class device_buffer {
     /// Makes room for n elements; keep_contents copies the old elements over when it moves.
     T* reserve(std::size_t n, bool keep_contents = false, std::size_t used = 0) {
         if (n <= capacity_) return data_;
-        std::size_t capacity = std::max<std::size_t>(capacity_ * 2, 64);
-        while (capacity < n) capacity *= 2;
+        const std::size_t capacity = grown_capacity(n);
         T* fresh = nullptr;
         GBRL_CUDA_CHECK(cudaMalloc(reinterpret_cast<void**>(&fresh), capacity * sizeof(T)));
         if (keep_contents && used > 0) {
@@ -94,6 +93,16 @@ template <class T> class device_buffer {
     [[nodiscard]] std::size_t bytes() const { return capacity_ * sizeof(T); }
 
   private:
+    /// Geometric growth: doubling while small, then by a sixteenth, so that the ensemble's trees,
+    /// appended a few at a time, leave at most about 6% of their buffers unused (issue 5 asks at
+    /// most 250 bytes a depth-4 tree of 232; doubling left up to half empty) for some 40 more
+    /// reallocations (each a copy at device bandwidth) per tenfold growth. A first reservation is exact.
+    [[nodiscard]] std::size_t grown_capacity(std::size_t n) const {
+        constexpr std::size_t k_doubling_bytes = std::size_t{1} << 20;
+        const std::size_t grown = capacity_ * sizeof(T) < k_doubling_bytes ? capacity_ * 2 : capacity_ + capacity_ / 16;
+        return std::max<std::size_t>({n, grown, 64});
+    }
+
     T* data_ = nullptr;
     std::size_t capacity_ = 0;
 };
