@@ -9,7 +9,8 @@
 #       /usr/share/cmake/nlohmann_json /usr/include/catch2 /usr/lib/cmake/Catch2 /usr/lib/libCatch2WithMain.a \
 #       /usr/include/CLI /usr/share/cmake/CLI11
 # then: run(command="bash bench/cuda_device_run.sh tests bench ppo sanitize", carry=["build/device-deps"]).
-# SANITIZE_TESTS picks the Catch2 tests run under compute-sanitizer (default: all but [rl]).
+# SANITIZE_TESTS picks the Catch2 tests run under compute-sanitizer (default: all but [rl]);
+# BENCH_ONLY (fit, predict or cache) runs one group of gbrl_bench_cuda's cases.
 set -uo pipefail
 OUT=${OUT:-/tmp/out}
 mkdir -p "$OUT"
@@ -17,7 +18,9 @@ stages=" $* "
 tar -xzf build/device-deps/deps.tar.gz -C / 2>/dev/null
 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm --format=csv 
 targets="gbrl_cuda_tests"
-[[ $stages == *" bench "* || $stages == *" ppo "* || $stages == *" profile "* ]] && targets="$targets gbrl_bench_cuda gbrl_bench_atomics gbrl_train"
+[[ $stages == *" bench "* ]] && targets="$targets gbrl_bench_cuda gbrl_bench_atomics"
+[[ $stages == *" profile "* ]] && targets="$targets gbrl_bench_cuda"
+[[ $stages == *" ppo "* ]] && targets="$targets gbrl_train"
 # A warm machine keeps build/dev from an earlier call, and the copied sources may carry older
 # timestamps than its objects: touch them so that nothing stale is linked (a fresh machine builds all anyway).
 find cuda include tests bench examples -type f -exec touch {} +
@@ -30,7 +33,7 @@ if [[ $stages == *" tests "* ]]; then
   echo "gpu tests rc=$?"; grep -E "passed|failed|FAILED|SKIPPED|on NVIDIA|with expansion|REQUIRE|CHECK|mean return|s: cuda" "$OUT/tests.log" | head -60
 fi
 if [[ $stages == *" bench "* ]]; then
-  timeout 200 build/dev/bench/gbrl_bench_cuda --out "$OUT/cuda.json" 2>&1 | tee "$OUT/bench.log" | tail -40
+  timeout 200 build/dev/bench/gbrl_bench_cuda ${BENCH_ONLY:+--only "$BENCH_ONLY"} --out "$OUT/cuda.json" 2>&1 | tee "$OUT/bench.log" | tail -40
   timeout 60 build/dev/bench/gbrl_bench_atomics --out "$OUT/atomics.json" 2>&1 | tee "$OUT/atomics.log"
   # Which instructions the shared-memory adds compile to (a native ATOMS.ADD or a compare-and-swap loop).
   cuobjdump=$(command -v cuobjdump || echo /usr/local/cuda/bin/cuobjdump)

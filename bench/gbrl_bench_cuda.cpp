@@ -1,6 +1,6 @@
 // gbrl_bench_cuda: the CUDA backend against the CPU backend on the same machine (issue 5).
 //
-//   gbrl_bench_cuda --out cuda.json [--quick]
+//   gbrl_bench_cuda --out cuda.json [--quick] [--only fit|predict|cache]
 //
 // Cases:
 //   fit/     one ensemble.step(X, G) of oblivious<cosine> (quantile, 256 bins, depth 4), F = 64,
@@ -105,7 +105,11 @@ int main(int argc, char** argv) {
     app.add_flag("--quick", quick, "small sizes, a smoke test");
     app.add_flag("--profile", profile,
                  "only grow a few trees (oblivious cosine, greedy l2; N = 65536 rows of a cache) for a profiler");
+    std::string only;
+    app.add_option("--only", only, "one group of cases: fit, predict or cache")
+        ->check(CLI::IsMember({"fit", "predict", "cache"}));
     CLI11_PARSE(app, argc, argv);
+    const auto wanted = [&](const char* group) { return only.empty() || only == group; };
     if (!gbrl::cuda_detail::device_available()) {
         std::fprintf(stderr, "gbrl_bench_cuda: %s\n", gbrl::cuda_detail::device_description().c_str());
         return 2;
@@ -145,68 +149,71 @@ int main(int argc, char** argv) {
     // --- fit ---
     const std::vector<index_t> sizes = quick ? std::vector<index_t>{2048} : std::vector<index_t>{2048, 65536, 1048576};
     const index_t F = 64;
-    for (const index_t n : sizes) {
-        const row_matrix x = gaussian(random, n, F);
-        row_matrix g = gaussian(random, n, 3);
-        const int reps = n >= 1048576 ? 5 : 15;
-        using learner = gbrl::oblivious<gbrl::cosine>;
-        ensemble_of<learner, gbrl::cpu> cpu(fit_settings(4, static_cast<int>(F)));
-        ensemble_of<learner, gbrl::cuda> gpu(fit_settings(4, static_cast<int>(F)));
-        const double cpu_s = time_median(1, reps, [&] { cpu.step(x, g); });
-        const double gpu_s = time_median(2, reps, [&] { gpu.step(x, g); });
-        // The trainers' flow: the batch is rows of a prediction cache, whose observations the cuda
-        // backend keeps on the device (uploaded once, here by the warm-up call).
-        std::vector<std::int32_t> all_rows(static_cast<std::size_t>(n));
-        for (std::size_t k = 0; k < all_rows.size(); ++k) all_rows[k] = static_cast<std::int32_t>(k);
-        const gbrl::prediction_cache cache = gpu.make_cache(x);
-        const double gpu_cache_s = time_median(2, reps, [&] { gpu.step(cache, all_rows, g); });
-        // The device stages, from the context's events.
-        gbrl::cuda_detail::context context;
-        gbrl::cuda_detail::growth_request request;
-        row_matrix split = g;
-        const std::vector<double> weights(static_cast<std::size_t>(F), 1.0);
-        request.numeric = x.data();
-        request.numeric_stride = F;
-        request.rows = n;
-        request.n_numeric = F;
-        request.split_gradients = split.data();
-        request.raw_gradients = g.data();
-        request.raw_stride = 3;
-        request.n_outputs = 3;
-        request.feature_weights = weights.data();
-        std::vector<double> upload, binning, growth, download, total;
-        for (int k = 0; k < reps + 2; ++k) {
-            const auto start = clock_type::now();
-            (void)context.grow_oblivious(request);
-            const double wall = seconds_since(start);
-            if (k < 2) continue;
-            const auto t = context.last_growth_timing();
-            upload.push_back(t.upload_ms);
-            binning.push_back(t.binning_ms);
-            growth.push_back(t.growth_ms);
-            download.push_back(t.download_ms);
-            total.push_back(wall * 1e3);
+    if (wanted("fit"))
+        for (const index_t n : sizes) {
+            const row_matrix x = gaussian(random, n, F);
+            row_matrix g = gaussian(random, n, 3);
+            const int reps = n >= 1048576 ? 5 : 15;
+            using learner = gbrl::oblivious<gbrl::cosine>;
+            ensemble_of<learner, gbrl::cpu> cpu(fit_settings(4, static_cast<int>(F)));
+            ensemble_of<learner, gbrl::cuda> gpu(fit_settings(4, static_cast<int>(F)));
+            const double cpu_s = time_median(1, reps, [&] { cpu.step(x, g); });
+            const double gpu_s = time_median(2, reps, [&] { gpu.step(x, g); });
+            // The trainers' flow: the batch is rows of a prediction cache, whose observations the cuda
+            // backend keeps on the device (uploaded once, here by the warm-up call).
+            std::vector<std::int32_t> all_rows(static_cast<std::size_t>(n));
+            for (std::size_t k = 0; k < all_rows.size(); ++k) all_rows[k] = static_cast<std::int32_t>(k);
+            const gbrl::prediction_cache cache = gpu.make_cache(x);
+            const double gpu_cache_s = time_median(2, reps, [&] { gpu.step(cache, all_rows, g); });
+            // The device stages, from the context's events.
+            gbrl::cuda_detail::context context;
+            gbrl::cuda_detail::growth_request request;
+            row_matrix split = g;
+            const std::vector<double> weights(static_cast<std::size_t>(F), 1.0);
+            request.numeric = x.data();
+            request.numeric_stride = F;
+            request.rows = n;
+            request.n_numeric = F;
+            request.split_gradients = split.data();
+            request.raw_gradients = g.data();
+            request.raw_stride = 3;
+            request.n_outputs = 3;
+            request.feature_weights = weights.data();
+            std::vector<double> upload, binning, growth, download, total;
+            for (int k = 0; k < reps + 2; ++k) {
+                const auto start = clock_type::now();
+                (void)context.grow_oblivious(request);
+                const double wall = seconds_since(start);
+                if (k < 2) continue;
+                const auto t = context.last_growth_timing();
+                upload.push_back(t.upload_ms);
+                binning.push_back(t.binning_ms);
+                growth.push_back(t.growth_ms);
+                download.push_back(t.download_ms);
+                total.push_back(wall * 1e3);
+            }
+            nlohmann::json row = {
+                {"case", "fit/oblivious_cosine/N" + std::to_string(n) + "/F64/D3/depth4"},
+                {"rows", n},
+                {"cpu_ms", cpu_s * 1e3},
+                {"cuda_ms", gpu_s * 1e3},
+                {"speedup", cpu_s / gpu_s},
+                {"cuda_from_cache_rows_ms", gpu_cache_s * 1e3},
+                {"speedup_from_cache_rows", cpu_s / gpu_cache_s},
+                {"cuda_upload_ms", median(upload)},
+                {"cuda_binning_ms", median(binning)},
+                {"cuda_growth_ms", median(growth)},
+                {"cuda_download_ms", median(download)},
+                {"cuda_grow_wall_ms", median(total)},
+                {"cuda_device_ms_without_upload", median(binning) + median(growth) + median(download)}};
+            std::printf("%-44s cpu %9.3f ms  cuda %8.3f ms  x%6.1f  from cache rows %8.3f ms  x%6.1f | device: upload "
+                        "%.3f bin %.3f grow %.3f down %.3f\n",
+                        row["case"].get<std::string>().c_str(), cpu_s * 1e3, gpu_s * 1e3, cpu_s / gpu_s,
+                        gpu_cache_s * 1e3, cpu_s / gpu_cache_s, median(upload), median(binning), median(growth),
+                        median(download));
+            results["fit"].push_back(row);
         }
-        nlohmann::json row = {{"case", "fit/oblivious_cosine/N" + std::to_string(n) + "/F64/D3/depth4"},
-                              {"rows", n},
-                              {"cpu_ms", cpu_s * 1e3},
-                              {"cuda_ms", gpu_s * 1e3},
-                              {"speedup", cpu_s / gpu_s},
-                              {"cuda_from_cache_rows_ms", gpu_cache_s * 1e3},
-                              {"speedup_from_cache_rows", cpu_s / gpu_cache_s},
-                              {"cuda_upload_ms", median(upload)},
-                              {"cuda_binning_ms", median(binning)},
-                              {"cuda_growth_ms", median(growth)},
-                              {"cuda_download_ms", median(download)},
-                              {"cuda_grow_wall_ms", median(total)},
-                              {"cuda_device_ms_without_upload", median(binning) + median(growth) + median(download)}};
-        std::printf("%-44s cpu %9.3f ms  cuda %8.3f ms  x%6.1f  from cache rows %8.3f ms  x%6.1f | device: upload "
-                    "%.3f bin %.3f grow %.3f down %.3f\n",
-                    row["case"].get<std::string>().c_str(), cpu_s * 1e3, gpu_s * 1e3, cpu_s / gpu_s, gpu_cache_s * 1e3,
-                    cpu_s / gpu_cache_s, median(upload), median(binning), median(growth), median(download));
-        results["fit"].push_back(row);
-    }
-    {
+    if (wanted("fit")) {
         const index_t n = quick ? 2048 : 65536;
         const row_matrix x = gaussian(random, n, F);
         const row_matrix g = gaussian(random, n, 3);
@@ -233,7 +240,7 @@ int main(int argc, char** argv) {
     }
 
     // --- predict ---
-    {
+    if (wanted("predict")) {
         const index_t K = quick ? 1000 : 100000;
         const index_t N = 65536;
         const index_t n_numeric = 8;
@@ -284,7 +291,7 @@ int main(int argc, char** argv) {
     }
 
     // --- cache update of one tree ---
-    {
+    if (wanted("cache")) {
         const index_t N = 65536;
         using learner = gbrl::oblivious<gbrl::cosine>;
         ensemble_of<learner, gbrl::cpu> cpu(fit_settings(4, 8));
