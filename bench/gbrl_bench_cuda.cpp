@@ -78,20 +78,40 @@ template <class Learner, class Backend>
 using ensemble_of = gbrl::ensemble<Learner, gbrl::quantile, gbrl::mean_gradient, Backend>;
 
 /// A random depth-4 oblivious forest of K trees over F features, D outputs.
-gbrl::oblivious_forest random_forest(gbrl::rng& random, index_t n_trees, index_t n_numeric, index_t n_outputs) {
-    gbrl::oblivious_forest forest(n_outputs, n_numeric);
+/// Appends `count` random depth-4 oblivious trees to the forest.
+void append_random_trees(gbrl::rng& random, gbrl::oblivious_forest& forest, index_t count) {
+    const index_t n_numeric = forest.n_numeric();
     gbrl::oblivious_tree tree;
-    for (index_t t = 0; t < n_trees; ++t) {
+    for (index_t t = 0; t < count; ++t) {
         tree.levels.assign(4, {});
         for (auto& level : tree.levels) {
             level.feature = static_cast<std::int32_t>(random.uniform() * static_cast<double>(n_numeric));
             level.threshold = static_cast<float>(2 * random.uniform() - 1);
         }
-        tree.leaf_values.resize(16 * static_cast<std::size_t>(n_outputs));
+        tree.leaf_values.resize(16 * static_cast<std::size_t>(forest.n_outputs()));
         for (float& v : tree.leaf_values) v = static_cast<float>(0.01 * (2 * random.uniform() - 1));
         forest.append(tree);
     }
+}
+
+gbrl::oblivious_forest random_forest(gbrl::rng& random, index_t n_trees, index_t n_numeric, index_t n_outputs) {
+    gbrl::oblivious_forest forest(n_outputs, n_numeric);
+    append_random_trees(random, forest, n_trees);
     return forest;
+}
+
+/// Device bytes a tree when the trees come a few at a time, as in training: 100 appended between
+/// two predictions, so that the mirror grows by its reallocations rather than in one reservation.
+double bytes_per_tree_grown(gbrl::rng& random, index_t n_trees, index_t n_numeric, index_t n_outputs) {
+    gbrl::oblivious_forest forest(n_outputs, n_numeric);
+    gbrl::cuda_detail::context context;
+    const row_matrix x = row_matrix::Zero(1, n_numeric);
+    std::vector<float> out(static_cast<std::size_t>(n_outputs));
+    while (forest.n_trees() < n_trees) {
+        append_random_trees(random, forest, std::min<index_t>(100, n_trees - forest.n_trees()));
+        context.predict(forest, gbrl::feature_view::of(x), 0, forest.n_trees(), out.data());
+    }
+    return static_cast<double>(context.tree_bytes()) / static_cast<double>(n_trees);
 }
 
 } // namespace
@@ -282,11 +302,13 @@ int main(int argc, char** argv) {
             {"speedup", cpu_s / gpu_s},
             {"relative_error", std::sqrt(diff / norm)},
             {"device_bytes_per_tree_used", used_bytes},
-            {"device_bytes_per_tree_allocated", static_cast<double>(context.tree_bytes()) / static_cast<double>(K)}};
+            {"device_bytes_per_tree_allocated", static_cast<double>(context.tree_bytes()) / static_cast<double>(K)},
+            {"device_bytes_per_tree_allocated_grown", bytes_per_tree_grown(random, K, n_numeric, 3)}};
         std::printf("%-44s cpu %9.3f ms  cuda %8.3f ms (kernels %.3f ms)  x%6.1f  rel.err %.2e  %.1f B/tree used, "
-                    "%.1f allocated\n",
+                    "%.1f allocated (%.1f grown 100 trees at a time)\n",
                     row["case"].get<std::string>().c_str(), cpu_s * 1e3, gpu_s * 1e3, median(kernel), cpu_s / gpu_s,
-                    std::sqrt(diff / norm), used_bytes, static_cast<double>(context.tree_bytes()) / double(K));
+                    std::sqrt(diff / norm), used_bytes, static_cast<double>(context.tree_bytes()) / double(K),
+                    row["device_bytes_per_tree_allocated_grown"].get<double>());
         results["predict"].push_back(row);
     }
 
