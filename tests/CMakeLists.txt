@@ -10,6 +10,17 @@ add_executable(gbrl_tests ${GBRL_TEST_SOURCES})
 target_include_directories(gbrl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gbrl_tests PRIVATE gbrl_test_main gbrl::gbrl gbrl_warnings Catch2::Catch2)
 catch_discover_tests(gbrl_tests)
+
+# Reference-data parity tests: hidden Catch cases (catch_discover_tests leaves them out, so a skip is
+# never counted as a pass), each run as one CTest entry. A missing default reference folder makes it
+# return 77, reported as skipped; a missing folder named by its variable fails it
+# (tests/rl/envs/reference_data.hpp).
+function(gbrl_add_reference_test name tag)
+  add_test(NAME ${name} COMMAND gbrl_tests "[${tag}]")
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 LABELS reference TIMEOUT 600)
+endfunction()
+gbrl_add_reference_test(rl.envs.gymnasium_parity env_parity)      # GBRL_ENV_REFERENCE_DIR
+gbrl_add_reference_test(rl.envs.minigrid_parity minigrid_parity)  # GBRL_MINIGRID_REFERENCE_DIR
 add_subdirectory(cmake)
 add_subdirectory(gbrl_train)
 

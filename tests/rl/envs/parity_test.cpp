@@ -1,6 +1,12 @@
 // Replays Gymnasium 0.29.1's recorded trajectories (every *.json in $GBRL_ENV_REFERENCE_DIR, by default
 // ../shared/reference/envs beside the checkout; the format is in shared/reference/README.md) and
 // compares every observation, reward and termination flag.
+//
+// The replay is hidden ([.]) and runs as its own CTest entry (rl.envs.gymnasium_parity), which reports a
+// missing default folder as skipped and fails on a missing folder that the variable names; see
+// reference_data.hpp.
+
+#include "rl/envs/reference_data.hpp"
 
 #include <catch2/catch.hpp>
 #include <gbrl/rl/envs/registry.hpp>
@@ -22,20 +28,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 constexpr double k_tolerance = 1e-5;
-
-/// $GBRL_ENV_REFERENCE_DIR, else <repo>/../shared/reference/envs with <repo> found from this file's
-/// path (tests/rl/envs/ below it), else ../shared/reference/envs from the working directory.
-fs::path reference_dir() {
-    if (const char* dir = std::getenv("GBRL_ENV_REFERENCE_DIR"); dir != nullptr && *dir != '\0') return dir;
-    const fs::path tail = fs::path("..") / "shared" / "reference" / "envs";
-    fs::path source(__FILE__);
-    if (source.is_relative()) source = fs::current_path() / source;
-    const fs::path from_source = source.parent_path().parent_path().parent_path().parent_path() / tail;
-    if (fs::is_directory(from_source)) return from_source.lexically_normal();
-    const fs::path from_cwd = fs::current_path() / tail;
-    if (fs::is_directory(from_cwd)) return from_cwd.lexically_normal();
-    return from_source.lexically_normal();
-}
 
 struct parity_report {
     std::string env;
@@ -106,19 +98,9 @@ parity_report check_reference(const json& file) {
 
 } // namespace
 
-TEST_CASE("every environment with a reference file reproduces Gymnasium's trajectories", "[rl][envs][parity]") {
-    const fs::path dir = reference_dir();
-    INFO("reference folder: " << dir.string());
-    const char* chosen = std::getenv("GBRL_ENV_REFERENCE_DIR");
-    if ((chosen == nullptr || *chosen == '\0') && !fs::is_directory(dir)) {
-        // A checkout without the shared reference folder beside it: say so loudly, but only a folder
-        // that was asked for explicitly must exist.
-        WARN("no reference trajectories at " << dir.string()
-                                             << "; set GBRL_ENV_REFERENCE_DIR to check environment parity");
-        std::cout << "environment parity: SKIPPED, no reference folder at " << dir.string() << '\n';
-        return;
-    }
-    REQUIRE(fs::is_directory(dir));
+TEST_CASE("every environment with a reference file reproduces Gymnasium's trajectories",
+          "[.][env_parity][rl][envs][parity]") {
+    const fs::path dir = gbrl_test::require_reference_folder("GBRL_ENV_REFERENCE_DIR", "envs", "environment parity");
     std::vector<fs::path> files;
     for (const auto& entry : fs::directory_iterator(dir))
         if (entry.is_regular_file() && entry.path().extension() == ".json") files.push_back(entry.path());
