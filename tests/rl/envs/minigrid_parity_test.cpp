@@ -16,6 +16,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -97,6 +98,7 @@ struct file_report {
     int steps = 0;
     int categorical_steps = 0;
     int rewarded = 0;
+    /// Steps (and initial observations) where anything differs.
     int mismatching_steps = 0;
     std::string first_problem;
 };
@@ -104,6 +106,7 @@ struct file_report {
 file_report replay_file(const json& file) {
     file_report report;
     report.env = file.at("env").get<std::string>();
+    (void)gbrl::minigrid_env(report.env); // an unknown id throws here, even for a file without episodes
     for (const auto& episode : file.at("episodes")) {
         gbrl::minigrid_env env(report.env);
         episode_checker check{env, "", {}};
@@ -118,6 +121,7 @@ file_report replay_file(const json& file) {
             check.expect(state.max_steps == env.task().max_steps, "max_steps differs from the task's");
             const auto first = env.set_state(state);
             check.compare_observation(first, episode.at("initial_obs"));
+            report.mismatching_steps += check.problems.empty() ? 0 : 1; // the initial observation counts as one
             int index = 0;
             for (const auto& step : episode.at("steps")) {
                 check.where = where(index);
@@ -180,4 +184,73 @@ TEST_CASE("every recorded MiniGrid episode is reproduced step for step", "[.][mi
         total_steps += report.steps;
     }
     std::cout << "  total: " << files.size() << " files, " << total_steps << " steps" << std::endl;
+}
+
+namespace {
+
+/// An episode of `id` recorded in the reference files' format from minigrid_env itself.
+json record_episode(std::string_view id, std::uint64_t seed, int max_steps) {
+    gbrl::minigrid_env env(id, seed);
+    const auto observe = [&](const gbrl::minigrid_env::observation_type& observation) {
+        json image = json::array();
+        for (const auto& column : env.image()) {
+            json cells = json::array();
+            for (const auto& cell : column) cells.push_back({cell.object, cell.color, cell.state});
+            image.push_back(cells);
+        }
+        const auto strings = env.decode(observation);
+        return json{{"image", image},
+                    {"direction", observation.codes[49]},
+                    {"mission", env.mission()},
+                    {"categorical", std::vector<std::string>(strings.begin(), strings.end())}};
+    };
+    const auto first = env.reset();
+    json episode = {{"seed", seed},
+                    {"initial_state", gbrl::minigrid_state_to_json(env.state(), env.task().family)},
+                    {"initial_obs", observe(first)},
+                    {"steps", json::array()}};
+    gbrl::rng actions(seed);
+    for (int t = 0; t < max_steps; ++t) {
+        const int action = static_cast<int>(actions.below(7));
+        const auto result = env.step(action);
+        json step = observe(result.observation);
+        step["action"] = action;
+        const auto& carried = env.carrying();
+        step["carrying"] = carried.is_empty()
+                               ? json()
+                               : json::array({std::string(mg::k_object_names[static_cast<std::size_t>(carried.kind)]),
+                                              std::string(mg::k_color_names[static_cast<std::size_t>(carried.color)])});
+        step["reward"] = result.reward;
+        step["terminated"] = result.terminated;
+        step["truncated"] = result.truncated;
+        episode["steps"].push_back(step);
+        if (result.terminated || result.truncated) break;
+    }
+    return episode;
+}
+
+} // namespace
+
+TEST_CASE("the minigrid parity check reports an episode that disagrees", "[rl][envs][minigrid]") {
+    json file = {{"env", "MiniGrid-DoorKey-6x6-v0"}, {"episodes", {record_episode("MiniGrid-DoorKey-6x6-v0", 1, 60)}}};
+    REQUIRE(file["episodes"][0]["steps"].size() > 10);
+    CHECK(replay_file(file).mismatching_steps == 0);
+
+    const auto disagrees = [&](const std::function<void(json&)>& damage) {
+        json copy = file;
+        damage(copy["episodes"][0]);
+        return replay_file(copy).mismatching_steps == 1;
+    };
+    CHECK(disagrees([](json& e) { e["steps"][3]["image"][3][5] = {2, 5, 0}; }));
+    CHECK(disagrees([](json& e) { e["steps"][4]["direction"] = (e["steps"][4]["direction"].get<int>() + 1) % 4; }));
+    CHECK(disagrees([](json& e) { e["steps"][5]["reward"] = 0.5; }));
+    CHECK(disagrees([](json& e) { e["steps"][6]["terminated"] = true; }));
+    CHECK(disagrees([](json& e) { e["steps"][7]["categorical"][50] = "reach the goal"; }));
+    CHECK(disagrees([](json& e) { e["steps"][8]["carrying"] = {"ball", "red"}; }));
+    CHECK(disagrees([](json& e) { e["initial_obs"]["image"][0][0] = {2, 5, 0}; }));
+    // An initial state that the task cannot have fails the episode.
+    CHECK(disagrees([](json& e) { e["initial_state"]["mission"] = "get to the green goal square"; }));
+
+    json unknown = {{"env", "MiniGrid-Nowhere-v0"}, {"episodes", json::array()}};
+    CHECK_THROWS_AS(replay_file(unknown), gbrl::value_error);
 }
