@@ -33,12 +33,18 @@ nlohmann::json read_json_file(const std::string& path) {
     }
 }
 
-/// The built-in config for an environment and algorithm (examples/configs/<algo>_<env>.json).
+/// The built-in config for an environment and algorithm: examples/configs/<algo>_<env>.json, or for a
+/// MiniGrid task the family's <algo>_MiniGrid.json (the paper uses one setting for all of them).
 nlohmann::json builtin_config(const std::string& env, const std::string& algo) {
-    gbrl::visit_environment(env, [](auto) { return 0; }); // throws, listing the known ids, for a wrong name
-    const std::string name = algo + "_" + env;
-    for (const auto& [config_name, text] : gbrl_train::k_embedded_configs)
-        if (config_name == name) return nlohmann::json::parse(text);
+    gbrl::visit_registered_environment(env, [](const auto&) { return 0; }); // throws, listing the known ids
+    const std::string family = env.rfind("MiniGrid-", 0) == 0 ? "MiniGrid" : env;
+    for (const std::string& name : {algo + "_" + env, algo + "_" + family})
+        for (const auto& [config_name, text] : gbrl_train::k_embedded_configs)
+            if (config_name == name) {
+                nlohmann::json config = nlohmann::json::parse(text);
+                config["env"] = env;
+                return config;
+            }
     throw gbrl::value_error(
         gbrl::detail::concat("no built-in config for algorithm \"", algo, "\" on ", env, "; algorithms: ppo, a2c"));
 }
@@ -114,7 +120,8 @@ int main(int argc, char** argv) {
     std::vector<std::string> overrides;
     app.add_option("--env", env,
                    "environment id: CartPole-v1, Acrobot-v1, MountainCar-v0, MountainCarContinuous-v0, "
-                   "Pendulum-v1")
+                   "Pendulum-v1, or a MiniGrid task (MiniGrid-DoorKey-5x5-v0, MiniGrid-Empty-Random-5x5-v0, "
+                   "MiniGrid-Fetch-5x5-N2-v0, MiniGrid-GoToDoor-5x5-v0, MiniGrid-FourRooms-v0, ...)")
         ->capture_default_str();
     app.add_option("--algo", algo, "ppo or a2c")->capture_default_str();
     app.add_option("--config", config_path, "JSON config file replacing the built-in one for --env and --algo");

@@ -60,6 +60,8 @@ int train_and_record(Trainer& trainer, const Env& prototype, const run_options& 
     summary["steps_per_second"] = static_cast<double>(trainer.steps()) / trainer.seconds();
     summary["mean_return_last_100"] = last.mean_return;
     summary["trees"] = last.trees;
+    // Wall seconds per phase of this process's training (a resumed run counts from its restart).
+    summary["time_breakdown"] = trainer.timing();
     if (options.eval_episodes > 0) {
         const auto evaluation = trainer.evaluate(options.eval_episodes, config.seed + 1000003, prototype);
         summary["eval_mean_return"] = evaluation.mean_return;
@@ -80,15 +82,12 @@ int train_and_record(Trainer& trainer, const Env& prototype, const run_options& 
 
 /// Dispatches environment, algorithm and actor-critic layout for one ensemble type.
 template <class Ensemble> int run_with(const gbrl::rl::on_policy_config& config, const run_options& options) {
-    return gbrl::visit_environment(config.env, [&]<class Raw>(std::type_identity<Raw>) -> int {
-        using Env = gbrl::time_limit<Raw>;
-        const Env prototype{};
+    return gbrl::visit_registered_environment(config.env, [&]<class Env>(const Env& prototype) -> int {
         const auto dispatch_loss = [&](auto dist) -> int {
             using Dist = decltype(dist);
             const auto dispatch_model = [&](auto loss) -> int {
                 using Loss = decltype(loss);
-                const int n_numeric = static_cast<int>(prototype.observation_space().size());
-                const auto settings = gbrl::rl::actor_critic_settings_of(config, n_numeric, dist.n_params());
+                const auto settings = gbrl::rl::actor_critic_settings_for(config, prototype, dist.n_params());
                 const auto run = [&]<class ActorCritic>(std::type_identity<ActorCritic>) -> int {
                     using Trainer = gbrl::rl::on_policy_trainer<ActorCritic, Dist, Loss, Env>;
                     Trainer trainer = options.resume

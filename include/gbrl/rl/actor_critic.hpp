@@ -8,6 +8,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <span>
+#include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
@@ -25,10 +26,17 @@ struct actor_critic_settings {
     double max_policy_grad_norm = 0; ///< 0: no clipping
     double max_value_grad_norm = 0;  ///< 0: no clipping
     int n_threads = 0;
+    /// Each categorical column's strings in code order (an environment's vocabularies): every
+    /// ensemble's dictionary starts with them, so environment codes are ensemble codes.
+    std::vector<std::vector<std::string>> categories;
 
     void validate() const {
-        detail::require(n_categorical == 0, "actor-critics take numeric observations only for now; got ", n_categorical,
-                        " categorical features");
+        detail::require(n_numeric >= 0 && n_categorical >= 0 && n_numeric + n_categorical >= 1,
+                        "an actor-critic needs at least one observation column; got ", n_numeric, " numeric and ",
+                        n_categorical, " categorical");
+        detail::require<shape_error>(static_cast<int>(categories.size()) == n_categorical,
+                                     "actor-critic settings: ", n_categorical,
+                                     " categorical columns but vocabularies for ", categories.size());
         detail::require(n_policy_outputs >= 1, "n_policy_outputs must be >= 1, got ", n_policy_outputs);
         detail::require(std::isfinite(max_policy_grad_norm) && max_policy_grad_norm >= 0 &&
                             std::isfinite(max_value_grad_norm) && max_value_grad_norm >= 0,
@@ -40,6 +48,28 @@ struct actor_critic_settings {
         return *this;
     }
 };
+
+/// Appends to an ensemble's category dictionary the strings of `from` it does not have yet (an open
+/// column's new values); the codes both already hold must agree.
+template <class Ensemble> void extend_categories(Ensemble& model, const category_dictionary& from) {
+    category_dictionary& to = model.categories();
+    detail::require<shape_error>(to.n_features() == from.n_features(), "the environment has ", from.n_features(),
+                                 " categorical columns, the ensemble ", to.n_features());
+    for (int c = 0; c < from.n_features(); ++c) {
+        if (to.size(c) == from.size(c)) continue; // the common case: nothing new, no string touched
+        detail::require(to.size(c) < from.size(c), "categorical column ", c, ": the ensemble knows ", to.size(c),
+                        " values, more than the environment's ", from.size(c));
+        for (std::int32_t k = to.size(c); k < from.size(c); ++k) {
+            const std::int32_t code = to.encode(c, from.name(c, k), unseen_category::add);
+            detail::require(code == k, "categorical column ", c, ": \"", from.name(c, k),
+                            "\" has another code in the ensemble");
+        }
+    }
+}
+
+inline category_dictionary dictionary_of(const std::vector<std::vector<std::string>>& categories) {
+    return category_dictionary::from_names(categories);
+}
 
 /// Throws unless the gradients of a minibatch agree with its number of observations.
 inline void check_minibatch(index_t n_observations, const row_matrix& policy_gradients,
@@ -79,7 +109,9 @@ template <class Ensemble> class shared_actor_critic {
     };
 
     explicit shared_actor_critic(const actor_critic_settings& settings)
-        : settings_(settings.validated()), model_(ensemble_settings_of(settings)) {}
+        : settings_(settings.validated()), model_(ensemble_settings_of(settings)) {
+        rl::extend_categories(model_, dictionary_of(settings_.categories));
+    }
     shared_actor_critic(const actor_critic_settings& settings, Ensemble model)
         : settings_(settings.validated()), model_(std::move(model)) {
         detail::require<shape_error>(model_.n_outputs() == settings.n_policy_outputs + 1,
@@ -87,16 +119,32 @@ template <class Ensemble> class shared_actor_critic {
                                      " outputs, this one has ", model_.n_outputs());
     }
 
+    [[nodiscard]] const actor_critic_settings& settings() const { return settings_; }
     [[nodiscard]] int n_policy_outputs() const { return settings_.n_policy_outputs; }
     [[nodiscard]] index_t n_trees() const { return model_.n_trees(); }
     [[nodiscard]] const Ensemble& ensemble() const { return model_; }
 
+    /// The categorical columns' dictionary (the environment's vocabularies, then open columns' values).
+    [[nodiscard]] const category_dictionary& categories() const { return model_.categories(); }
+    /// Adds the strings an environment's open columns brought since the last call.
+    void extend_categories(const category_dictionary& from) { rl::extend_categories(model_, from); }
+
+    [[nodiscard]] row_matrix predict_raw(const matrix_cref& numeric, const code_cref& codes) const {
+        return model_.predict(numeric, codes);
+    }
     [[nodiscard]] row_matrix predict_raw(const matrix_cref& numeric) const { return model_.predict(numeric); }
+    [[nodiscard]] actor_critic_outputs predict(const matrix_cref& numeric, const code_cref& codes) const {
+        return split(predict_raw(numeric, codes));
+    }
     [[nodiscard]] actor_critic_outputs predict(const matrix_cref& numeric) const { return split(predict_raw(numeric)); }
 
     /// A cache from outputs predicted by this model in its current state (saves a second predict).
+    [[nodiscard]] cache_type adopt_cache(const row_matrix& numeric, const code_matrix& codes,
+                                         const row_matrix& raw_outputs) const {
+        return {model_.adopt_cache(numeric, codes, raw_outputs)};
+    }
     [[nodiscard]] cache_type adopt_cache(const row_matrix& numeric, const row_matrix& raw_outputs) const {
-        return {model_.adopt_cache(numeric, code_matrix(numeric.rows(), 0), raw_outputs)};
+        return adopt_cache(numeric, code_matrix(numeric.rows(), 0), raw_outputs);
     }
     void update(cache_type& cache) const { model_.update(cache.outputs); }
     [[nodiscard]] actor_critic_outputs gather(const cache_type& cache, std::span<const std::int32_t> rows) const {
@@ -104,9 +152,13 @@ template <class Ensemble> class shared_actor_critic {
     }
 
     /// Adds one tree fit on [policy gradients, value gradients] after per-slice clipping.
-    void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
+    void step(const matrix_cref& numeric, const code_cref& codes, row_matrix policy_gradients,
+              std::vector<float> value_gradients) {
         check_and_clip(numeric.rows(), policy_gradients, value_gradients, settings_);
-        model_.step(numeric, concatenated(policy_gradients, value_gradients));
+        model_.step(numeric, codes, concatenated(policy_gradients, value_gradients));
+    }
+    void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
+        step(numeric, code_matrix(numeric.rows(), 0), std::move(policy_gradients), std::move(value_gradients));
     }
     /// The same on rows of the cache's observations (a minibatch of the rollout the cache holds).
     void step(const cache_type& cache, std::span<const std::int32_t> rows, row_matrix policy_gradients,
@@ -165,7 +217,9 @@ template <class Ensemble> class separate_actor_critic {
     explicit separate_actor_critic(const actor_critic_settings& settings)
         : settings_(settings.validated()),
           policy_(settings_of(settings, settings.n_policy_outputs, settings.policy_lr)),
-          value_(settings_of(settings, 1, settings.value_lr)) {}
+          value_(settings_of(settings, 1, settings.value_lr)) {
+        extend_categories(dictionary_of(settings_.categories));
+    }
     separate_actor_critic(const actor_critic_settings& settings, Ensemble policy, Ensemble value)
         : settings_(settings.validated()), policy_(std::move(policy)), value_(std::move(value)) {
         detail::require<shape_error>(policy_.n_outputs() == settings.n_policy_outputs && value_.n_outputs() == 1,
@@ -173,26 +227,44 @@ template <class Ensemble> class separate_actor_critic {
                                      " and 1 outputs");
     }
 
+    [[nodiscard]] const actor_critic_settings& settings() const { return settings_; }
     [[nodiscard]] int n_policy_outputs() const { return settings_.n_policy_outputs; }
     [[nodiscard]] index_t n_trees() const { return policy_.n_trees() + value_.n_trees(); }
     [[nodiscard]] const Ensemble& policy_ensemble() const { return policy_; }
     [[nodiscard]] const Ensemble& value_ensemble() const { return value_; }
 
+    /// The categorical columns' dictionary (both ensembles hold the same one).
+    [[nodiscard]] const category_dictionary& categories() const { return policy_.categories(); }
+    /// Adds the strings an environment's open columns brought since the last call.
+    void extend_categories(const category_dictionary& from) {
+        rl::extend_categories(policy_, from);
+        rl::extend_categories(value_, from);
+    }
+
     /// [policy outputs, value], N x (P + 1).
-    [[nodiscard]] row_matrix predict_raw(const matrix_cref& numeric) const {
+    [[nodiscard]] row_matrix predict_raw(const matrix_cref& numeric, const code_cref& codes) const {
         row_matrix out(numeric.rows(), settings_.n_policy_outputs + 1);
-        out.leftCols(settings_.n_policy_outputs) = policy_.predict(numeric);
-        out.rightCols(1) = value_.predict(numeric);
+        out.leftCols(settings_.n_policy_outputs) = policy_.predict(numeric, codes);
+        out.rightCols(1) = value_.predict(numeric, codes);
         return out;
     }
-    [[nodiscard]] actor_critic_outputs predict(const matrix_cref& numeric) const {
-        const row_matrix raw = predict_raw(numeric);
+    [[nodiscard]] row_matrix predict_raw(const matrix_cref& numeric) const {
+        return predict_raw(numeric, code_matrix(numeric.rows(), 0));
+    }
+    [[nodiscard]] actor_critic_outputs predict(const matrix_cref& numeric, const code_cref& codes) const {
+        const row_matrix raw = predict_raw(numeric, codes);
         return {raw.leftCols(settings_.n_policy_outputs), column_of(raw, settings_.n_policy_outputs)};
     }
+    [[nodiscard]] actor_critic_outputs predict(const matrix_cref& numeric) const {
+        return predict(numeric, code_matrix(numeric.rows(), 0));
+    }
+    [[nodiscard]] cache_type adopt_cache(const row_matrix& numeric, const code_matrix& codes,
+                                         const row_matrix& raw_outputs) const {
+        return {policy_.adopt_cache(numeric, codes, raw_outputs.leftCols(settings_.n_policy_outputs)),
+                value_.adopt_cache(numeric, codes, raw_outputs.rightCols(1))};
+    }
     [[nodiscard]] cache_type adopt_cache(const row_matrix& numeric, const row_matrix& raw_outputs) const {
-        const code_matrix none(numeric.rows(), 0);
-        return {policy_.adopt_cache(numeric, none, raw_outputs.leftCols(settings_.n_policy_outputs)),
-                value_.adopt_cache(numeric, none, raw_outputs.rightCols(1))};
+        return adopt_cache(numeric, code_matrix(numeric.rows(), 0), raw_outputs);
     }
     void update(cache_type& cache) const {
         policy_.update(cache.policy);
@@ -209,10 +281,14 @@ template <class Ensemble> class separate_actor_critic {
     }
 
     /// Adds one tree to each ensemble, each fit on its own clipped gradients.
-    void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
+    void step(const matrix_cref& numeric, const code_cref& codes, row_matrix policy_gradients,
+              std::vector<float> value_gradients) {
         check_and_clip(numeric.rows(), policy_gradients, value_gradients, settings_);
-        policy_.step(numeric, policy_gradients);
-        value_.step(numeric, as_column(value_gradients));
+        policy_.step(numeric, codes, policy_gradients);
+        value_.step(numeric, codes, as_column(value_gradients));
+    }
+    void step(const matrix_cref& numeric, row_matrix policy_gradients, std::vector<float> value_gradients) {
+        step(numeric, code_matrix(numeric.rows(), 0), std::move(policy_gradients), std::move(value_gradients));
     }
     /// The same on rows of the cache's observations (a minibatch of the rollout the cache holds).
     void step(const cache_type& cache, std::span<const std::int32_t> rows, row_matrix policy_gradients,

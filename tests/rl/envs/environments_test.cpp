@@ -29,7 +29,7 @@ static_assert(gbrl::environment<gbrl::time_limit<gbrl::pendulum>>);
 static_assert(gbrl::has_discrete_actions<gbrl::acrobot> && !gbrl::has_discrete_actions<gbrl::pendulum>);
 static_assert(gbrl::observation_size<gbrl::acrobot> == 6 && gbrl::observation_size<gbrl::pendulum> == 3);
 
-/// Everything an environment needs but set_state(): not an environment.
+/// Everything an environment needs but set_state(): an environment, but not a settable one.
 struct no_set_state {
     static constexpr std::string_view k_id = "NoSetState-v0";
     using action_type = int;
@@ -42,7 +42,34 @@ struct no_set_state {
     gbrl::step_result<observation_type> step(int) { return {}; }
     state_type state() const { return {}; }
 };
-static_assert(!gbrl::environment<no_set_state>);
+static_assert(gbrl::environment<no_set_state> && !gbrl::settable_environment<no_set_state>);
+static_assert(gbrl::settable_environment<gbrl::cartpole> &&
+              gbrl::settable_environment<gbrl::time_limit<gbrl::cartpole>>);
+
+/// Everything an environment needs but step(): not an environment.
+struct no_step {
+    static constexpr std::string_view k_id = "NoStep-v0";
+    using action_type = int;
+    using observation_type = std::array<float, 1>;
+    static gbrl::discrete_space action_space() { return {2}; }
+    static gbrl::box_space observation_space() { return {{0}, {1}, {1}}; }
+    observation_type reset(std::uint64_t) { return {}; }
+    observation_type reset() { return {}; }
+};
+static_assert(!gbrl::environment<no_step>);
+
+/// Categorical columns without categorical_space(): not an environment.
+struct mixed_without_space {
+    static constexpr std::string_view k_id = "MixedWithoutSpace-v0";
+    using action_type = int;
+    using observation_type = gbrl::mixed_observation<1, 2>;
+    static gbrl::discrete_space action_space() { return {2}; }
+    static gbrl::box_space observation_space() { return {{0}, {1}, {1}}; }
+    observation_type reset(std::uint64_t) { return {}; }
+    observation_type reset() { return {}; }
+    gbrl::step_result<observation_type> step(int) { return {}; }
+};
+static_assert(!gbrl::environment<mixed_without_space>);
 static_assert(!gbrl::environment<int>);
 
 /// The acrobot written independently of Gymnasium's elimination: the manipulator equation

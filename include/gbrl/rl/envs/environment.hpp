@@ -9,11 +9,11 @@
 //     auto r = env.step(1);                   // r.observation, r.reward, r.terminated, r.truncated
 //     env.set_state({0.0, 0.0, 0.05, 0.0});   // a new episode from a given internal state
 //
-// Observations are std::array<float, N>: Gymnasium computes in double and returns float32, and so do
-// we. Rewards are double, as Gymnasium's Python floats. Discrete actions are int; box actions are
-// std::array<float, N>, the dtype of Gymnasium's Box (steps accept any std::span<const float>, so a wrong
-// length is caught at run time); the dynamics use the float action promoted to double, as Gymnasium does
-// with NumPy 1.x when it is given a float32 action.
+// Observations are std::array<float, N> (Gymnasium computes in double and returns float32, and so do
+// we), or a mixed_observation with categorical columns (observation.hpp). Rewards are double, as Gymnasium's Python
+// floats. Discrete actions are int; box actions are std::array<float, N>, the dtype of Gymnasium's Box (steps accept
+// any std::span<const float>, so a wrong length is caught at run time); the dynamics use the float action promoted to
+// double, as Gymnasium does with NumPy 1.x when it is given a float32 action.
 //
 // We are stricter than Gymnasium, which only warns: step() before the first reset()/set_state(), step()
 // after the episode ended, and an action outside the action space (a discrete index out of range, a box
@@ -22,6 +22,7 @@
 
 #include "gbrl/core/error.hpp"
 #include "gbrl/core/rng.hpp"
+#include "gbrl/rl/envs/observation.hpp"
 #include "gbrl/rl/envs/spaces.hpp"
 
 #include <array>
@@ -29,6 +30,7 @@
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <span>
 #include <string_view>
 #include <type_traits>
@@ -48,40 +50,69 @@ template <class Observation> struct step_result {
 
 namespace detail {
 
-template <class T> struct is_float_array : std::false_type {};
-template <std::size_t N> struct is_float_array<std::array<float, N>> : std::true_type {};
-
 template <class T> struct is_double_array : std::false_type {};
 template <std::size_t N> struct is_double_array<std::array<double, N>> : std::true_type {};
 
 } // namespace detail
 
-/// Observation types: a fixed number of floats.
-template <class T>
-concept observation = detail::is_float_array<T>::value;
+/// Environments that name themselves: a static E::k_id ("CartPole-v1"), or, for a family of tasks
+/// chosen at run time (MiniGrid), an id() of the instance.
+template <class E>
+concept named_environment = requires(const E& env) {
+    { env.id() } -> std::convertible_to<std::string_view>;
+}
+|| requires {
+    { E::k_id } -> std::convertible_to<std::string_view>;
+};
 
-/// An environment with Gymnasium's reset/step interface, a settable internal state and spaces.
+/// The id of an environment, for messages and checkpoints.
+template <named_environment E> [[nodiscard]] std::string_view environment_id(const E& env) {
+    if constexpr (requires { env.id(); })
+        return env.id();
+    else
+        return E::k_id;
+}
+
+/// An environment with Gymnasium's reset/step interface and its spaces: all a trainer needs.
 ///
-/// - `E::k_id`: the Gymnasium id ("CartPole-v1").
+/// - `E::k_id` (or `id()`): the Gymnasium id ("CartPole-v1"), for messages.
+/// - `E::observation_type`: std::array<float, N>, or a mixed_observation with categorical columns;
+///   then `categorical_space()` declares those columns and their vocabularies.
 /// - `E::action_type`: int when action_space() is a discrete_space, std::array<float, N> for a box.
-/// - `E::state_type`: the internal state (std::array<double, N>), the one Gymnasium keeps in `state`.
+/// - `observation_space()`: the numeric columns (a box of shape {0} when there are none).
 /// - `reset(seed)` reseeds the environment's generator and starts an episode; `reset()` starts one from
 ///   the generator's current stream (as Gymnasium's reset(seed=None)).
-/// - `set_state(state)` starts an episode from the given internal state and returns its observation.
+///
+/// Optional: a settable internal state (settable_environment, for parity tests) and a portable JSON
+/// state (json_state_environment, for checkpoints); see docs/environments.md.
 template <class E>
-concept environment = std::copy_constructible<E> && observation<typename E::observation_type> &&
-    detail::is_double_array<typename E::state_type>::value &&
-    requires(E& env, const E& cenv, std::uint64_t seed, const typename E::action_type& action,
-             const typename E::state_type& state) {
-    { E::k_id } -> std::convertible_to<std::string_view>;
+concept environment = std::copy_constructible<E> && named_environment<E> && observation<typename E::observation_type> &&
+    requires(E& env, const E& cenv, std::uint64_t seed, const typename E::action_type& action) {
     { cenv.observation_space() } -> std::same_as<box_space>;
     requires std::same_as<decltype(cenv.action_space()), discrete_space> ||
         std::same_as<decltype(cenv.action_space()), box_space>;
     { env.reset(seed) } -> std::same_as<typename E::observation_type>;
     { env.reset() } -> std::same_as<typename E::observation_type>;
     { env.step(action) } -> std::same_as<step_result<typename E::observation_type>>;
+    requires !has_categorical_columns<typename E::observation_type> || requires {
+        { cenv.categorical_space() } -> std::convertible_to<const categorical_space&>;
+    };
+};
+
+/// Environments whose internal state can be read and set (E::state_type, state(), set_state()):
+/// what the parity tests replay recorded episodes with.
+template <class E>
+concept settable_environment = environment<E> && requires(E& env, const E& cenv, const typename E::state_type& state) {
     { cenv.state() } -> std::convertible_to<typename E::state_type>;
     { env.set_state(state) } -> std::same_as<typename E::observation_type>;
+};
+
+/// Environments that save their whole state (generator included) as portable JSON and load it back:
+/// what a checkpoint stores for them.
+template <class E>
+concept json_state_environment = environment<E> && requires(E& env, const E& cenv, const nlohmann::json& saved) {
+    { cenv.save_state() } -> std::convertible_to<nlohmann::json>;
+    env.load_state(saved);
 };
 
 /// True for environments whose action space is a discrete_space.
@@ -89,8 +120,21 @@ template <environment E>
 inline constexpr bool has_discrete_actions =
     std::same_as<decltype(std::declval<const E&>().action_space()), discrete_space>;
 
-/// Number of observation components of E.
-template <environment E> inline constexpr index_t observation_size = std::tuple_size_v<typename E::observation_type>;
+/// Number of numeric observation columns of E.
+template <environment E>
+inline constexpr index_t observation_size = observation_traits<typename E::observation_type>::k_numeric;
+/// Number of categorical observation columns of E (closed and open).
+template <environment E>
+inline constexpr index_t categorical_size = observation_traits<typename E::observation_type>::k_codes +
+                                            observation_traits<typename E::observation_type>::k_open;
+
+/// The categorical columns of an environment (none for numeric-only ones).
+template <environment E> [[nodiscard]] categorical_space categorical_space_of(const E& env) {
+    if constexpr (has_categorical_columns<typename E::observation_type>)
+        return env.categorical_space();
+    else
+        return {};
+}
 
 namespace detail {
 

@@ -5,14 +5,18 @@
 #include "gbrl/core/error.hpp"
 #include "gbrl/rl/envs/acrobot.hpp"
 #include "gbrl/rl/envs/cartpole.hpp"
+#include "gbrl/rl/envs/minigrid.hpp"
 #include "gbrl/rl/envs/mountain_car.hpp"
 #include "gbrl/rl/envs/mountain_car_continuous.hpp"
 #include "gbrl/rl/envs/pendulum.hpp"
+#include "gbrl/rl/envs/time_limit.hpp"
 
+#include <algorithm>
 #include <array>
 #include <string>
 #include <string_view>
 #include <type_traits> // for std::type_identity
+#include <vector>
 
 namespace gbrl {
 
@@ -58,6 +62,30 @@ decltype(auto) visit_in(std::string_view id, Visitor& visitor, environment_list<
 ///     });
 template <class Visitor> decltype(auto) visit_environment(std::string_view id, Visitor&& visitor) {
     return detail::visit_in(id, visitor, detail::builtin_environments{});
+}
+
+/// Every registered id: the classic-control ones, then the MiniGrid tasks.
+[[nodiscard]] inline std::vector<std::string_view> registered_environment_ids() {
+    std::vector<std::string_view> ids(environment_ids().begin(), environment_ids().end());
+    ids.insert(ids.end(), minigrid_env::ids().begin(), minigrid_env::ids().end());
+    return ids;
+}
+
+/// Calls visitor(prototype) with the environment gym.make(id) gives, and returns what it returns (every
+/// call must return the same type): time_limit<Env>{} for the classic-control ids, minigrid_env(id)
+/// for the MiniGrid tasks (which apply their step limit themselves). Throws gbrl::value_error for an
+/// unknown id, listing the known ones.
+template <class Visitor> decltype(auto) visit_registered_environment(std::string_view id, Visitor&& visitor) {
+    if (std::find(minigrid_env::ids().begin(), minigrid_env::ids().end(), id) != minigrid_env::ids().end())
+        return visitor(minigrid_env(id));
+    const bool classic = std::find(environment_ids().begin(), environment_ids().end(), id) != environment_ids().end();
+    if (!classic) {
+        std::string known;
+        for (auto name : registered_environment_ids()) known += (known.empty() ? "" : ", ") + std::string(name);
+        throw value_error(detail::concat("unknown environment \"", id, "\"; known: ", known));
+    }
+    return visit_environment(
+        id, [&]<class Env>(std::type_identity<Env>) -> decltype(auto) { return visitor(time_limit<Env>{}); });
 }
 
 } // namespace gbrl

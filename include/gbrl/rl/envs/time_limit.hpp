@@ -7,6 +7,7 @@
 
 #include <concepts>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string_view>
 #include <utility>
 
@@ -18,17 +19,24 @@ concept has_registered_limit = requires {
     { E::k_max_episode_steps } -> std::convertible_to<index_t>;
 };
 
+namespace detail {
+/// E::state_type, for wrappers of environments that have one.
+template <class E> struct state_type_alias {};
+template <class E>
+requires requires { typename E::state_type; }
+struct state_type_alias<E> {
+    using state_type = typename E::state_type;
+};
+} // namespace detail
+
 /// Truncates episodes of Env after max_episode_steps steps, as Gymnasium's TimeLimit: the step that
 /// reaches the limit reports truncated = true (and terminated as the environment says: both can be
 /// true). A truncated episode is finished: step() throws until reset() or set_state().
 ///
 /// \tparam Env models environment.
-template <environment Env> class time_limit {
+template <environment Env> class time_limit : public detail::state_type_alias<Env> {
   public:
-    static constexpr std::string_view k_id = Env::k_id;
-
     using action_type = typename Env::action_type;
-    using state_type = typename Env::state_type;
     using observation_type = typename Env::observation_type;
 
     /// Env's registered limit (CartPole-v1 500, Acrobot-v1 500, MountainCar-v0 200,
@@ -37,21 +45,45 @@ template <environment Env> class time_limit {
         : time_limit(Env{}, Env::k_max_episode_steps) {}
 
     time_limit(Env env, index_t max_episode_steps) : env_(std::move(env)), max_episode_steps_(max_episode_steps) {
-        detail::require(max_episode_steps > 0, k_id, ": max_episode_steps must be positive, got ", max_episode_steps);
+        detail::require(max_episode_steps > 0, id(), ": max_episode_steps must be positive, got ", max_episode_steps);
     }
 
+    [[nodiscard]] std::string_view id() const { return environment_id(env_); }
     [[nodiscard]] auto action_space() const { return env_.action_space(); }
     [[nodiscard]] box_space observation_space() const { return env_.observation_space(); }
+    [[nodiscard]] decltype(auto) categorical_space() const requires has_categorical_columns<observation_type> {
+        return env_.categorical_space();
+    }
 
     observation_type reset(std::uint64_t seed) { return started(env_.reset(seed)); }
     observation_type reset() { return started(env_.reset()); }
 
     /// Starts an episode from Env's internal state; the step count starts again from 0.
-    observation_type set_state(const state_type& state) { return started(env_.set_state(state)); }
-    [[nodiscard]] state_type state() const { return env_.state(); }
+    template <settable_environment E = Env> observation_type set_state(const typename E::state_type& state) {
+        return started(env_.set_state(state));
+    }
+    template <settable_environment E = Env> [[nodiscard]] typename E::state_type state() const { return env_.state(); }
+
+    /// The wrapped environment's state with this wrapper's step count.
+    [[nodiscard]] nlohmann::json save_state() const requires json_state_environment<Env> {
+        return {{"env", env_.save_state()}, {"elapsed_steps", elapsed_steps_}, {"phase", static_cast<int>(phase_)}};
+    }
+    void load_state(const nlohmann::json& saved) requires json_state_environment<Env> {
+        try {
+            const auto elapsed = saved.at("elapsed_steps").get<index_t>();
+            const auto phase = saved.at("phase").get<int>();
+            detail::require(elapsed >= 0 && elapsed <= max_episode_steps_ && phase >= 0 && phase <= 2, id(),
+                            ": the saved time-limit state is out of range");
+            env_.load_state(saved.at("env"));
+            elapsed_steps_ = elapsed;
+            phase_ = static_cast<detail::episode_phase>(phase);
+        } catch (const nlohmann::json::exception& failure) {
+            throw value_error(detail::concat(id(), ": damaged time-limit state: ", failure.what()));
+        }
+    }
 
     step_result<observation_type> step(const action_type& action) {
-        detail::require_running(phase_, k_id);
+        detail::require_running(phase_, id());
         auto result = env_.step(action);
         ++elapsed_steps_;
         if (elapsed_steps_ >= max_episode_steps_) result.truncated = true;

@@ -2,6 +2,7 @@
 // The library types an on_policy_config describes: the actor-critic settings and the losses.
 
 #include "gbrl/rl/actor_critic.hpp"
+#include "gbrl/rl/envs/environment.hpp"
 #include "gbrl/rl/losses/a2c.hpp"
 #include "gbrl/rl/losses/ppo.hpp"
 #include "gbrl/rl/trainers/on_policy_config.hpp"
@@ -21,6 +22,19 @@ inline actor_critic_settings actor_critic_settings_of(const on_policy_config& co
     settings.max_policy_grad_norm = config.max_policy_grad_norm;
     settings.max_value_grad_norm = config.max_value_grad_norm;
     settings.n_threads = config.n_threads;
+    return settings;
+}
+
+/// Actor-critic settings for an environment's observations: its numeric columns, and its categorical
+/// columns with their vocabularies (which seed the ensembles' dictionaries).
+template <environment Env>
+actor_critic_settings actor_critic_settings_for(const on_policy_config& config, const Env& prototype,
+                                                int n_policy_outputs) {
+    actor_critic_settings settings =
+        actor_critic_settings_of(config, static_cast<int>(prototype.observation_space().size()), n_policy_outputs);
+    const categorical_space space = categorical_space_of(prototype);
+    settings.n_categorical = static_cast<int>(space.size());
+    for (const categorical_column& column : space.columns) settings.categories.push_back(column.vocabulary);
     return settings;
 }
 

@@ -14,6 +14,7 @@
 #include "gbrl/rl/trainers/learning_curve.hpp"
 #include "gbrl/rl/trainers/on_policy_config.hpp"
 #include "gbrl/rl/trainers/reward_normalizer.hpp"
+#include "gbrl/rl/trainers/time_breakdown.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -23,6 +24,7 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <numeric>
+#include <optional>
 #include <span>
 #include <type_traits>
 #include <vector>
@@ -51,18 +53,10 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         : config_(config), model_(std::move(model)), dist_(std::move(dist)), loss_(loss),
           envs_(config.n_envs, prototype), random_(config.seed) {
         config_.validate();
-        detail::require<shape_error>(dist_.n_params() == model_.n_policy_outputs(), "the distribution needs ",
-                                     dist_.n_params(), " policy outputs, the actor-critic has ",
-                                     model_.n_policy_outputs());
-        if constexpr (k_gaussian)
-            detail::require<shape_error>(envs_.action_space().size() == dist_.action_dim(), Env::k_id, " has ",
-                                         envs_.action_space().size(), "-dimensional actions, the Gaussian policy ",
-                                         dist_.action_dim());
-        else
-            detail::require<shape_error>(envs_.action_space().n == dist_.n_params(), Env::k_id, " has ",
-                                         envs_.action_space().n, " actions, the categorical policy ", dist_.n_params());
+        check_spaces();
         normalizer_.gamma = config_.gamma;
         observations_ = envs_.reset(config_.seed);
+        codes_ = envs_.codes();
         episode_starts_.assign(static_cast<std::size_t>(config_.n_envs), 1);
     }
 
@@ -73,6 +67,8 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
     [[nodiscard]] const on_policy_config& config() const { return config_; }
     /// Wall seconds spent in train() so far (across resumes).
     [[nodiscard]] double seconds() const { return seconds_before_; }
+    /// Where those seconds went (this process only: a resumed run starts from zero).
+    [[nodiscard]] const time_breakdown& timing() const { return timing_; }
     /// Changes the step budget (a resumed run may be given a new one).
     void set_total_steps(long long total_steps) {
         detail::require(total_steps > 0, "total_steps must be > 0, got ", total_steps);
@@ -114,14 +110,18 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         std::vector<double> returns;
         double total_length = 0;
         std::vector<float> action(static_cast<std::size_t>(dist_.action_dim()));
+        observation_encoder<Env> encoder(prototype);
+        encoder.restore_categories(envs_.categories());
         for (int k = 0; k < episodes; ++k) {
             Env env = prototype;
             auto observation = env.reset(seed + static_cast<std::uint64_t>(k));
             double episode_return = 0;
+            row_matrix x(1, vector_env<Env>::k_observation_size);
+            code_matrix codes(1, vector_env<Env>::k_categorical_size);
             for (;;) {
-                row_matrix x(1, static_cast<index_t>(observation.size()));
-                for (std::size_t j = 0; j < observation.size(); ++j) x(0, static_cast<index_t>(j)) = observation[j];
-                const row_matrix raw = model_.predict_raw(x);
+                // Open columns' strings that training never met take the "not equal" side of every split.
+                encoder.write(observation, x, codes, 0, unseen_category::unseen);
+                const row_matrix raw = model_.predict_raw(x, codes);
                 row_matrix mode(1, dist_.action_dim());
                 dist_.mode(raw.row(0).data(), mode.data());
                 mode = clipped(mode);
@@ -154,6 +154,7 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         state["rng"] = std::vector<std::uint64_t>(std::begin(random_.state()), std::end(random_.state()));
         state["envs"] = envs_.snapshot();
         state["observations"] = std::vector<float>(observations_.data(), observations_.data() + observations_.size());
+        state["codes"] = std::vector<std::int32_t>(codes_.data(), codes_.data() + codes_.size());
         state["episode_starts"] = episode_starts_;
         state["recent_returns"] = std::vector<double>(recent_returns_.begin(), recent_returns_.end());
         state["recent_lengths"] = std::vector<double>(recent_lengths_.begin(), recent_lengths_.end());
@@ -186,6 +187,10 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         detail::require(static_cast<index_t>(observations.size()) == observations_.size(),
                         "checkpoint: observations have the wrong size");
         std::copy(observations.begin(), observations.end(), observations_.data());
+        const auto codes = state.value("codes", std::vector<std::int32_t>());
+        detail::require(static_cast<index_t>(codes.size()) == codes_.size(), "checkpoint: codes have the wrong size");
+        std::copy(codes.begin(), codes.end(), codes_.data());
+        if constexpr (k_open_columns) model_.extend_categories(envs_.categories());
         episode_starts_ = state.at("episode_starts").get<std::vector<std::uint8_t>>();
         detail::require(episode_starts_.size() == static_cast<std::size_t>(config_.n_envs),
                         "checkpoint: episode_starts has the wrong size");
@@ -214,6 +219,40 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
 
   private:
     using action_type = typename Env::action_type;
+    static constexpr bool k_open_columns = observation_traits<typename Env::observation_type>::k_open > 0;
+
+    /// The model, the distribution and the environment must agree on every size before training.
+    void check_spaces() const {
+        const std::string id(envs_.id());
+        detail::require<shape_error>(dist_.n_params() == model_.n_policy_outputs(), "the distribution needs ",
+                                     dist_.n_params(), " policy outputs, the actor-critic has ",
+                                     model_.n_policy_outputs());
+        if constexpr (k_gaussian)
+            detail::require<shape_error>(envs_.action_space().size() == dist_.action_dim(), id, " has ",
+                                         envs_.action_space().size(), "-dimensional actions, the Gaussian policy ",
+                                         dist_.action_dim());
+        else
+            detail::require<shape_error>(envs_.action_space().n == dist_.n_params(), id, " has ",
+                                         envs_.action_space().n, " actions, the categorical policy ", dist_.n_params());
+        const actor_critic_settings& settings = model_.settings();
+        detail::require<shape_error>(settings.n_numeric == vector_env<Env>::k_observation_size &&
+                                         settings.n_categorical == vector_env<Env>::k_categorical_size,
+                                     id, " observations have ", vector_env<Env>::k_observation_size, " numeric and ",
+                                     vector_env<Env>::k_categorical_size,
+                                     " categorical columns, the actor-critic was made for ", settings.n_numeric,
+                                     " and ", settings.n_categorical);
+        const category_dictionary& model_categories = model_.categories();
+        const categorical_space& space = envs_.categorical_space();
+        for (std::size_t c = 0; c < space.columns.size(); ++c) {
+            const auto& vocabulary = space.columns[c].vocabulary;
+            const auto column = static_cast<int>(c);
+            bool same = model_categories.size(column) >= static_cast<std::int32_t>(vocabulary.size());
+            for (std::size_t k = 0; same && k < vocabulary.size(); ++k)
+                same = model_categories.name(column, static_cast<std::int32_t>(k)) == vocabulary[k];
+            detail::require(same, id, ": the actor-critic's categories of column \"", space.columns[c].name,
+                            "\" are not the environment's vocabulary (a model made for another environment?)");
+        }
+    }
 
     action_type to_env_action(const std::vector<float>& action) const {
         if constexpr (std::is_same_v<action_type, int>) {
@@ -231,6 +270,7 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         const int p = model_.n_policy_outputs();
         const int action_dim = dist_.action_dim();
         rollout_observations_.resize(total, observations_.cols());
+        rollout_codes_.resize(total, codes_.cols());
         rollout_outputs_.resize(total, p + 1);
         rollout_actions_.resize(total, action_dim);
         log_probs_.resize(static_cast<std::size_t>(total));
@@ -242,7 +282,10 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         std::vector<std::uint8_t> done(static_cast<std::size_t>(n_envs));
 
         for (int t = 0; t < config_.n_steps; ++t) {
-            const row_matrix raw = model_.predict_raw(observations_);
+            if constexpr (k_open_columns) model_.extend_categories(envs_.categories());
+            const row_matrix raw = predict_timed(observations_, codes_);
+            if constexpr (vector_env<Env>::k_categorical_size > 0)
+                rollout_codes_.middleRows(t * n_envs, n_envs) = codes_;
             for (index_t e = 0; e < n_envs; ++e) {
                 const index_t i = t * n_envs + e;
                 const auto s = static_cast<std::size_t>(i);
@@ -254,7 +297,7 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
                 values_[s] = raw(e, p);
                 starts_[s] = episode_starts_[static_cast<std::size_t>(e)];
             }
-            const vector_step_result& result = envs_.step(clipped(actions));
+            const vector_step_result& result = step_timed(clipped(actions));
             steps_ += n_envs;
             for (index_t e = 0; e < n_envs; ++e) {
                 step_rewards[static_cast<std::size_t>(e)] = result.rewards(e);
@@ -273,9 +316,11 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
                 ++episodes_;
             }
             observations_ = result.observations;
+            codes_ = result.codes;
         }
 
-        const row_matrix last = model_.predict_raw(observations_);
+        if constexpr (k_open_columns) model_.extend_categories(envs_.categories());
+        const row_matrix last = predict_timed(observations_, codes_);
         std::vector<double> last_values(static_cast<std::size_t>(n_envs));
         for (index_t e = 0; e < n_envs; ++e) last_values[static_cast<std::size_t>(e)] = last(e, p);
         advantages_.resize(static_cast<std::size_t>(total));
@@ -302,15 +347,19 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
 
     /// A truncated (not terminated) episode still had a future: add gamma * V(final observation) to its
     /// last reward, as Stable-Baselines3 does, so GAE may cut the episode there.
-    void bootstrap_truncated(const vector_step_result& result, std::vector<double>& rewards) const {
+    void bootstrap_truncated(const vector_step_result& result, std::vector<double>& rewards) {
         std::vector<index_t> rows;
         for (index_t e = 0; e < static_cast<index_t>(rewards.size()); ++e)
             if (result.truncated(e) && !result.terminated(e)) rows.push_back(e);
         if (rows.empty()) return;
         row_matrix finals(static_cast<index_t>(rows.size()), result.final_observations.cols());
-        for (std::size_t k = 0; k < rows.size(); ++k)
+        code_matrix final_codes(static_cast<index_t>(rows.size()), result.final_codes.cols());
+        for (std::size_t k = 0; k < rows.size(); ++k) {
             finals.row(static_cast<index_t>(k)) = result.final_observations.row(rows[k]);
-        const row_matrix raw = model_.predict_raw(finals);
+            final_codes.row(static_cast<index_t>(k)) = result.final_codes.row(rows[k]);
+        }
+        if constexpr (k_open_columns) model_.extend_categories(envs_.categories());
+        const row_matrix raw = predict_timed(finals, final_codes);
         for (std::size_t k = 0; k < rows.size(); ++k)
             rewards[static_cast<std::size_t>(rows[k])] +=
                 config_.gamma * raw(static_cast<index_t>(k), model_.n_policy_outputs());
@@ -318,7 +367,7 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
 
     void train_on_rollout() {
         const auto total = static_cast<std::size_t>(rollout_observations_.rows());
-        auto cache = model_.adopt_cache(rollout_observations_, rollout_outputs_);
+        auto cache = model_.adopt_cache(rollout_observations_, rollout_codes_, rollout_outputs_);
         std::vector<std::int32_t> order(total);
         std::iota(order.begin(), order.end(), 0);
         const std::size_t batch = k_is_ppo ? static_cast<std::size_t>(config_.batch_size) : total;
@@ -343,7 +392,17 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
                        sum.clip_fraction * scale};
     }
 
+    row_matrix predict_timed(const row_matrix& numeric, const code_matrix& codes) {
+        const phase_clock clock(timing_.predict);
+        return model_.predict_raw(numeric, codes);
+    }
+    const vector_step_result& step_timed(const row_matrix& actions) {
+        const phase_clock clock(timing_.environment);
+        return envs_.step(actions);
+    }
+
     loss_statistics train_minibatch(typename ActorCritic::cache_type& cache, std::span<const std::int32_t> rows) {
+        std::optional<phase_clock> clock(std::in_place, timing_.gradients);
         const auto n = rows.size();
         const actor_critic_outputs outputs = model_.gather(cache, rows);
         row_matrix actions(static_cast<index_t>(n), rollout_actions_.cols());
@@ -359,9 +418,12 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         if (config_.normalize_advantage && n > 1) normalize(advantages);
         const loss_batch batch{outputs.policy, outputs.value, actions, old_log_probs, old_values, advantages, returns};
         loss_gradients gradients = compute_loss_gradients(loss_, dist_, batch);
+        clock.emplace(timing_.fit);
         // The observations are the cache's rows: a device backend has them on the device already.
         model_.step(cache, rows, std::move(gradients.policy), std::move(gradients.value));
+        clock.emplace(timing_.cache);
         model_.update(cache);
+        clock.reset();
         if constexpr (k_gaussian) {
             const double progress =
                 std::min(1.0, static_cast<double>(steps_) / static_cast<double>(config_.total_steps));
@@ -412,6 +474,7 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
     reward_normalizer normalizer_;
     adam_state log_std_adam_;
     row_matrix observations_;
+    code_matrix codes_;
     std::vector<std::uint8_t> episode_starts_;
     long long steps_ = 0;
     long long episodes_ = 0;
@@ -419,9 +482,11 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
     std::deque<double> recent_returns_;
     std::deque<double> recent_lengths_;
     loss_statistics last_stats_{};
+    time_breakdown timing_;
     std::vector<progress_record> history_;
 
     row_matrix rollout_observations_;
+    code_matrix rollout_codes_;
     row_matrix rollout_outputs_;
     row_matrix rollout_actions_;
     std::vector<double> log_probs_, values_, rewards_, advantages_, returns_;

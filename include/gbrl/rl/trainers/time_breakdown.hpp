@@ -1,0 +1,36 @@
+#pragma once
+// Where a training run's wall time goes: stepping the environments, predicting, computing the loss
+// gradients, fitting trees and bringing the prediction cache up to date.
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+
+namespace gbrl::rl {
+
+/// Seconds per phase of the on-policy loop, summed over the run (wall clock, all threads).
+struct time_breakdown {
+    double environment = 0; ///< vector_env::step, observations encoded
+    double predict = 0;     ///< full-ensemble predictions of the rollout's observations
+    double gradients = 0;   ///< loss gradients of each minibatch (gather, advantages, loss terms)
+    double fit = 0;         ///< growing the minibatch trees (binning, histograms, split scans, leaves)
+    double cache = 0;       ///< adding the new trees to the rollout's prediction cache
+
+    [[nodiscard]] double total() const { return environment + predict + gradients + fit + cache; }
+
+    NLOHMANN_DEFINE_TYPE_INTRUSIVE_WITH_DEFAULT(time_breakdown, environment, predict, gradients, fit, cache)
+};
+
+/// Adds the wall time from construction to destruction to one phase.
+class phase_clock {
+  public:
+    explicit phase_clock(double& seconds) : seconds_(seconds), start_(std::chrono::steady_clock::now()) {}
+    phase_clock(const phase_clock&) = delete;
+    phase_clock& operator=(const phase_clock&) = delete;
+    ~phase_clock() { seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
+
+  private:
+    double& seconds_;
+    std::chrono::steady_clock::time_point start_;
+};
+
+} // namespace gbrl::rl
