@@ -287,3 +287,29 @@ TEST_CASE("a categorical action outside 0..K-1 or not an integer throws value_er
     CHECK_THROWS_AS(gbrl::rl::diag_gaussian(0, 0.0), gbrl::value_error);
     CHECK_THROWS_AS(gbrl::rl::diag_gaussian(2, std::numeric_limits<double>::quiet_NaN()), gbrl::value_error);
 }
+
+TEST_CASE("categorical evaluate gives the separate calls' numbers bit for bit", "[rl][distributions][categorical]") {
+    gbrl::rng random(17);
+    for (int trial = 0; trial < 200; ++trial) {
+        const int k = 2 + static_cast<int>(random.below(9));
+        const gbrl::rl::categorical dist(k);
+        std::vector<float> logits(static_cast<std::size_t>(k));
+        for (float& z : logits) z = static_cast<float>(20.0 * random.uniform() - 10.0);
+        const float action = static_cast<float>(random.below(static_cast<std::uint64_t>(k)));
+        std::vector<double> d_log_prob(logits.size()), d_entropy(logits.size());
+        std::vector<double> separate_log_prob(logits.size()), separate_entropy(logits.size());
+        double log_prob = 0, entropy = 0;
+        dist.evaluate(logits.data(), &action, log_prob, entropy, d_log_prob.data(), d_entropy.data());
+        dist.log_prob_gradient(logits.data(), &action, separate_log_prob.data());
+        dist.entropy_gradient(logits.data(), separate_entropy.data());
+        CHECK(log_prob == dist.log_prob(logits.data(), &action));
+        CHECK(entropy == dist.entropy(logits.data()));
+        CHECK(d_log_prob == separate_log_prob);
+        CHECK(d_entropy == separate_entropy);
+    }
+    const gbrl::rl::categorical dist(3);
+    const float logits[3] = {0, 0, 0};
+    const float bad = 3;
+    double log_prob = 0, entropy = 0, a[3], b[3];
+    CHECK_THROWS_AS(dist.evaluate(logits, &bad, log_prob, entropy, a, b), gbrl::value_error);
+}

@@ -47,45 +47,126 @@ struct binned_matrix {
 
 namespace detail {
 
+/// What a batch holds of one category of one feature: the sum of its samples' squared split-gradient
+/// norms and their count.
+struct category_stats {
+    std::int32_t code = 0;
+    double squared_norm_sum = 0;
+    index_t count = 0;
+};
+
+/// Each sample's squared split-gradient norm.
+inline std::vector<double> squared_norms(const float* split_gradients, index_t rows, index_t n_outputs) {
+    std::vector<double> norms(static_cast<std::size_t>(rows));
+    for (index_t i = 0; i < rows; ++i) {
+        double squared_norm = 0;
+        for (index_t d = 0; d < n_outputs; ++d) {
+            const double g = split_gradients[i * n_outputs + d];
+            squared_norm += g * g;
+        }
+        norms[static_cast<std::size_t>(i)] = squared_norm;
+    }
+    return norms;
+}
+
+/// The categories of categorical feature c present in the batch, in code order, with their stats,
+/// through an ordered map: for codes spread too far apart for a table indexed by code.
+inline std::vector<category_stats> categories_present_sparse(const feature_view& features, index_t c,
+                                                             const std::vector<double>& norms) {
+    std::map<std::int32_t, category_stats> seen;
+    for (index_t i = 0; i < features.rows(); ++i) {
+        category_stats& entry = seen[features.code(i, c)];
+        entry.squared_norm_sum += norms[static_cast<std::size_t>(i)];
+        entry.count += 1;
+    }
+    std::vector<category_stats> present;
+    present.reserve(seen.size());
+    for (auto& [code, stats] : seen) {
+        stats.code = code;
+        present.push_back(stats);
+    }
+    return present;
+}
+
+/// The categories of every categorical feature present in the batch, in code order, with their
+/// stats. Codes are dense (a dictionary numbers them 0, 1, 2, ...), so where a feature's largest code
+/// is small against the batch one table indexed by (feature, code) replaces an ordered map: the same
+/// sums in the same order (rows ascending) from one pass over the rows, without a node allocation
+/// per category and a tree walk per sample.
+inline std::vector<std::vector<category_stats>> categories_present(const feature_view& features,
+                                                                   const std::vector<double>& norms) {
+    const index_t n_categorical = features.n_categorical();
+    std::vector<std::int32_t> largest(static_cast<std::size_t>(n_categorical), -1);
+    std::vector<std::int32_t> smallest(static_cast<std::size_t>(n_categorical), 0);
+    for (index_t i = 0; i < features.rows(); ++i) {
+        const std::int32_t* row = features.code_row(i);
+        for (index_t c = 0; c < n_categorical; ++c) {
+            largest[static_cast<std::size_t>(c)] = std::max(largest[static_cast<std::size_t>(c)], row[c]);
+            smallest[static_cast<std::size_t>(c)] = std::min(smallest[static_cast<std::size_t>(c)], row[c]);
+        }
+    }
+    // offset[c]: where feature c's codes start in the table; -1 for a feature left to the map.
+    std::vector<index_t> offset(static_cast<std::size_t>(n_categorical), -1);
+    index_t table_size = 0;
+    for (index_t c = 0; c < n_categorical; ++c)
+        if (smallest[static_cast<std::size_t>(c)] >= 0 &&
+            static_cast<index_t>(largest[static_cast<std::size_t>(c)]) <= 4 * features.rows() + 1024) {
+            offset[static_cast<std::size_t>(c)] = table_size;
+            table_size += static_cast<index_t>(largest[static_cast<std::size_t>(c)]) + 1;
+        }
+    std::vector<category_stats> table(static_cast<std::size_t>(table_size));
+    for (index_t i = 0; i < features.rows(); ++i) {
+        const std::int32_t* row = features.code_row(i);
+        const double norm = norms[static_cast<std::size_t>(i)];
+        for (index_t c = 0; c < n_categorical; ++c) {
+            const index_t start = offset[static_cast<std::size_t>(c)];
+            if (start < 0) continue;
+            category_stats& entry = table[static_cast<std::size_t>(start + row[c])];
+            entry.squared_norm_sum += norm;
+            entry.count += 1;
+        }
+    }
+    std::vector<std::vector<category_stats>> present(static_cast<std::size_t>(n_categorical));
+    for (index_t c = 0; c < n_categorical; ++c) {
+        const index_t start = offset[static_cast<std::size_t>(c)];
+        if (start < 0) {
+            present[static_cast<std::size_t>(c)] = categories_present_sparse(features, c, norms);
+            continue;
+        }
+        for (std::int32_t code = 0; code <= largest[static_cast<std::size_t>(c)]; ++code) {
+            category_stats entry = table[static_cast<std::size_t>(start + code)];
+            if (entry.count == 0) continue;
+            entry.code = code;
+            present[static_cast<std::size_t>(c)].push_back(entry);
+        }
+    }
+    return present;
+}
+
 /// Categorical candidates of a batch: every (feature, category) pair present, or, when there are more
 /// than max_candidates, the max_candidates pairs with the largest mean squared split-gradient norm
 /// (ties to the lower feature, then the lower code, so the choice is deterministic).
 inline std::vector<std::vector<std::int32_t>> categorical_candidates(const feature_view& features,
                                                                      const float* split_gradients, index_t n_outputs,
                                                                      index_t max_candidates) {
-    struct pair_stats {
-        double squared_norm_sum = 0;
-        index_t count = 0;
-    };
-    std::vector<std::map<std::int32_t, pair_stats>> seen(static_cast<std::size_t>(features.n_categorical()));
+    const std::vector<double> norms = squared_norms(split_gradients, features.rows(), n_outputs);
+    const std::vector<std::vector<category_stats>> seen = categories_present(features, norms);
     index_t n_pairs = 0;
-    for (index_t i = 0; i < features.rows(); ++i) {
-        double squared_norm = 0;
-        for (index_t d = 0; d < n_outputs; ++d) {
-            const double g = split_gradients[i * n_outputs + d];
-            squared_norm += g * g;
-        }
-        for (index_t c = 0; c < features.n_categorical(); ++c) {
-            auto [entry, added] = seen[static_cast<std::size_t>(c)].try_emplace(features.code(i, c));
-            n_pairs += added ? 1 : 0;
-            entry->second.squared_norm_sum += squared_norm;
-            entry->second.count += 1;
-        }
-    }
+    for (const auto& present : seen) n_pairs += static_cast<index_t>(present.size());
     std::vector<std::vector<std::int32_t>> kept(seen.size());
     bool fits_bins = true;
     for (const auto& codes : seen) fits_bins = fits_bins && codes.size() <= static_cast<std::size_t>(k_max_bins);
     if (n_pairs <= max_candidates && fits_bins) {
         for (std::size_t c = 0; c < seen.size(); ++c)
-            for (const auto& [code, stats] : seen[c]) kept[c].push_back(code);
+            for (const category_stats& stats : seen[c]) kept[c].push_back(stats.code);
         return kept;
     }
     max_candidates = std::min(max_candidates, n_pairs);
     std::vector<std::tuple<double, std::size_t, std::int32_t>> ranked; // (-mean, feature, code)
     ranked.reserve(static_cast<std::size_t>(n_pairs));
     for (std::size_t c = 0; c < seen.size(); ++c)
-        for (const auto& [code, stats] : seen[c])
-            ranked.emplace_back(-stats.squared_norm_sum / static_cast<double>(stats.count), c, code);
+        for (const category_stats& stats : seen[c])
+            ranked.emplace_back(-stats.squared_norm_sum / static_cast<double>(stats.count), c, stats.code);
     std::sort(ranked.begin(), ranked.end());
     ranked.resize(static_cast<std::size_t>(max_candidates));
     // Bins are 16-bit: a feature keeps at most k_max_bins categories, the best-ranked ones.
@@ -245,13 +326,29 @@ inline void bin_categorical(binned_matrix& binned, const feature_view& features,
     const index_t rows = binned.rows;
     binned.categories =
         detail::categorical_candidates(features, split_gradients, n_outputs, max_categorical_candidates);
+    std::vector<std::uint16_t> bin_of_code;
     for (index_t c = 0; c < binned.n_categorical; ++c) {
         const auto& codes = binned.categories[static_cast<std::size_t>(c)];
         std::uint16_t* out = binned.bins.data() + (binned.n_numeric + c) * rows;
-        for (index_t i = 0; i < rows; ++i) {
-            const auto found = std::lower_bound(codes.begin(), codes.end(), features.code(i, c));
-            const bool is_candidate = found != codes.end() && *found == features.code(i, c);
-            out[i] = is_candidate ? static_cast<std::uint16_t>(found - codes.begin() + 1) : 0;
+        if (codes.empty()) {
+            std::fill(out, out + rows, std::uint16_t{0});
+        } else if (static_cast<index_t>(codes.back()) <= 4 * rows + 1024) {
+            // Dense codes: a table from code to bin instead of a binary search per sample (whose
+            // branches a predictor cannot learn).
+            bin_of_code.assign(static_cast<std::size_t>(codes.back()) + 1, 0);
+            for (std::size_t b = 0; b < codes.size(); ++b)
+                bin_of_code[static_cast<std::size_t>(codes[b])] = static_cast<std::uint16_t>(b + 1);
+            const auto size = static_cast<std::int32_t>(bin_of_code.size());
+            for (index_t i = 0; i < rows; ++i) {
+                const std::int32_t code = features.code(i, c);
+                out[i] = code >= 0 && code < size ? bin_of_code[static_cast<std::size_t>(code)] : std::uint16_t{0};
+            }
+        } else {
+            for (index_t i = 0; i < rows; ++i) {
+                const auto found = std::lower_bound(codes.begin(), codes.end(), features.code(i, c));
+                const bool is_candidate = found != codes.end() && *found == features.code(i, c);
+                out[i] = is_candidate ? static_cast<std::uint16_t>(found - codes.begin() + 1) : 0;
+            }
         }
     }
     detail::set_bin_offsets(binned);

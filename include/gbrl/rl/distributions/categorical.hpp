@@ -67,6 +67,26 @@ class categorical {
         }
     }
 
+    /// log_prob, entropy, log_prob_gradient and entropy_gradient of one sample from one softmax (the
+    /// separate calls take six): the same operations in the same order, so the same numbers.
+    void evaluate(const float* logits, const float* action, double& log_prob_out, double& entropy_out,
+                  double* d_log_prob, double* d_entropy) const {
+        const double lse = log_sum_exp(logits);
+        const int chosen = index_of(action);
+        double h = 0;
+        for (int k = 0; k < n_actions_; ++k) {
+            const double log_p = logits[k] - lse;
+            const double p = std::exp(log_p);
+            h -= p * log_p;
+            d_log_prob[k] = -p;
+            d_entropy[k] = p;
+        }
+        d_log_prob[chosen] += 1.0;
+        for (int k = 0; k < n_actions_; ++k) d_entropy[k] = -d_entropy[k] * ((logits[k] - lse) + h);
+        log_prob_out = logits[chosen] - lse;
+        entropy_out = h;
+    }
+
   private:
     [[nodiscard]] double log_sum_exp(const float* logits) const {
         const double top = *std::max_element(logits, logits + n_actions_);

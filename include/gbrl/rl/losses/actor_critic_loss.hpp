@@ -60,13 +60,21 @@ loss_gradients compute_loss_gradients(const Loss& loss, const Dist& dist, const 
         const auto s = static_cast<std::size_t>(i);
         const float* params = batch.policy_params.row(i).data();
         const float* action = batch.actions.row(i).data();
-        const double log_prob = dist.log_prob(params, action);
+        double log_prob = 0;
+        double entropy = 0;
+        // A distribution that computes all four at once (categorical: one softmax) says so by having evaluate.
+        if constexpr (requires {
+                          dist.evaluate(params, action, log_prob, entropy, d_log_prob.data(), d_entropy.data());
+                      }) {
+            dist.evaluate(params, action, log_prob, entropy, d_log_prob.data(), d_entropy.data());
+        } else {
+            log_prob = dist.log_prob(params, action);
+            entropy = dist.entropy(params);
+            dist.log_prob_gradient(params, action, d_log_prob.data());
+            dist.entropy_gradient(params, d_entropy.data());
+        }
         const policy_term_result policy = loss.policy_term(log_prob, batch.old_log_probs[s], batch.advantages[s]);
         const term value = loss.value_term(batch.values[s], batch.old_values[s], batch.returns[s]);
-        const double entropy = dist.entropy(params);
-
-        dist.log_prob_gradient(params, action, d_log_prob.data());
-        dist.entropy_gradient(params, d_entropy.data());
         for (int k = 0; k < n_params; ++k)
             out.policy(i, k) = static_cast<float>(policy.value.derivative * d_log_prob[static_cast<std::size_t>(k)] -
                                                   loss.ent_coef * d_entropy[static_cast<std::size_t>(k)]);
