@@ -10,8 +10,10 @@
 //   cache_update/  ensemble::update after one new tree, 65,536 rows       (cases_cache.hpp)
 //   ppo/           PPO on CartPole-v1 for 1M steps, a child process each  (cases_ppo.hpp)
 //   limits/        read bandwidth, root-histogram update rate             (cases_limits.hpp)
+//   categorical/   MiniGrid-shaped categorical fit, cache and predict     (cases_categorical.hpp)
 
 #include "cases_cache.hpp"
+#include "cases_categorical.hpp"
 #include "cases_fit.hpp"
 #include "cases_limits.hpp"
 #include "cases_ppo.hpp"
@@ -80,6 +82,21 @@ nlohmann::json case_descriptions() {
          "read_bandwidth: one thread summing the 8-byte words of an array of `bytes` (512 MiB: main memory; 1 MiB: "
          "L2), gb_per_s = bytes / median. histogram_root: cpu::build_histogram of one node of all N samples (64 "
          "features, 256 quantile bins), ns_per_update = median / (N x 64)."},
+        {"categorical",
+         "gbrl on MiniGrid-shaped data (issue 12, part 7): 51 categorical features (49 view cells of 5 to 20 codes, "
+         "code 0 with probability 0.55 and code 1 with 0.30, the rest geometric; the direction, 4; the mission, 12), "
+         "no numeric feature; a rollout of 4096 rows; oblivious cosine depth-4 trees, n_bins 250, "
+         "max_categorical_candidates 0 (n_categorical x n_bins, the reference's). fit/step: ensemble.step(X, codes, "
+         "G) on 512 rows, consecutive steps of one ensemble; fit/numeric_step: the same on 51 numeric features; "
+         "fit/part/*: the parts of a D 8 step timed alone on the same batch; fit/what_if/flat_binning: not the "
+         "library, the binning part with flat (feature, code) arrays, checked to give the library's bins; fit/phases: "
+         "a copy of oblivious::grow "
+         "with a clock around each phase, medians over 200 growths; fit_cache: ensemble.step(cache, rows, G) on "
+         "512 rows of a 4096-row cache against a step on the same rows gathered before; cache_update: "
+         "ensemble.update(cache) of 4096 rows after one step (untimed) on cache rows; predict: ensemble.predict on "
+         "random depth-4 trees (categorical: code == category; numeric: x > threshold), 16 and 4096 rows; "
+         "predict_scalar: detail::predict_scalar on the same forests. Categorical figures carry their ratio to the "
+         "numeric counterpart timed round-robin with them."},
     };
 }
 
@@ -176,6 +193,7 @@ int run(int argc, char** argv) {
     gbrl::bench::run_cache_cases(s);
     gbrl::bench::run_ppo_cases(s);
     gbrl::bench::run_limit_cases(s);
+    gbrl::bench::run_categorical_cases(s);
     if (!options.list_only) {
         s.finish();
         std::printf("wrote %s\n", options.out.string().c_str());

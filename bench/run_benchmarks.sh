@@ -18,11 +18,14 @@ cmake --build "$build" --target gbrl_bench -j2
 bench="$build/bench/gbrl_bench"
 
 echo "load before the run: $(cat /proc/loadavg)"
-"$bench" --threads 1 --repetitions 5 --budget 10 --exclude ppo/ --exclude limits/ \
+"$bench" --threads 1 --repetitions 5 --budget 10 --exclude ppo/ --exclude limits/ --exclude categorical/ \
   --out "$results/benchmarks_t1.json" "$@"
-"$bench" --threads 2 --repetitions 5 --budget 10 --exclude ppo/ --exclude limits/ \
+"$bench" --threads 2 --repetitions 5 --budget 10 --exclude ppo/ --exclude limits/ --exclude categorical/ \
   --out "$results/benchmarks_t2.json" "$@"
-"$bench" --threads 1,2 --repetitions 5 --budget 10 --filter /N16/ --filter ppo/ \
+"$bench" --threads 1,2 --repetitions 5 --budget 10 --filter /N16/ --filter ppo/ --exclude categorical/ \
   --out "$results/benchmarks_small_batches.json" "$@"
 "$bench" --threads 1 --repetitions 5 --filter limits/ --out "$results/benchmarks_limits.json" "$@"
+# The categorical cases (docs/benchmarks.md, "Categorical hot paths") are run on their own:
+#   "$bench" --threads 1 --repetitions 9 --budget 20 --filter categorical/ --filter limits/read_bandwidth \
+#     --out "$results/categorical_t1_run1.json"      (three runs, then bench/categorical_report.py)
 python3 "$root/bench/benchmark_report.py" "$results"/benchmarks_{t1,t2,small_batches,limits}.json
