@@ -138,7 +138,7 @@ TEST_CASE("minigrid views: walls and closed doors hide what is behind them, open
     CHECK(image[4][6] == seen(object_kind::door, color_id::yellow, door_state::locked));
     CHECK(image[5][6] == k_unseen); // the goal, behind the door
     CHECK(image[2][6] == seen(object_kind::wall, color_id::grey));
-    CHECK(image[1][6] == k_unseen);                // outside the grid, behind the border wall
+    CHECK(image[1][6] == k_unseen);                                // outside the grid, behind the border wall
     CHECK(image[3][3] == seen(object_kind::wall, color_id::grey)); // (1, 0): the top wall, three cells ahead
     CHECK(image[3][2] == k_unseen);
 
@@ -405,7 +405,8 @@ TEST_CASE("minigrid set_state rejects states that do not fit the task", "[rl][en
     CHECK_THROWS_AS(env.set_state(bad), gbrl::value_error);
 }
 
-TEST_CASE("minigrid JSON states load back and continue identically; damaged ones are refused", "[rl][envs][minigrid]") {
+TEST_CASE("minigrid JSON states load back and continue identically, and damaged ones are refused",
+          "[rl][envs][minigrid]") {
     for (const auto id : {"MiniGrid-DoorKey-6x6-v0", "MiniGrid-Fetch-6x6-N2-v0", "MiniGrid-GoToDoor-8x8-v0",
                           "MiniGrid-PutNear-8x8-N3-v0", "MiniGrid-FourRooms-v0"}) {
         INFO(id);
