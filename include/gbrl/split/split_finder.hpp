@@ -46,7 +46,9 @@ inline mirrored_pair mirrored_candidates(const histogram& hist, index_t first, i
 /// bin adds nothing to the prefix sums, not even the rounding residue a histogram made by
 /// subtraction can leave in it. A categorical candidate that splits the node as a lower one does
 /// (mirrored_candidates) has that one's sides. total is the node's [count, sums...] (node_total);
-/// scratch must hold 2 (D + 1) doubles.
+/// scratch must hold 2 (D + 1) doubles. The learners' searches scan categorical features with
+/// scan_categorical_node and add_categorical_to_level instead, which skip or reuse the work of empty
+/// bins and give exactly what visiting every candidate here would.
 template <class Visit, class Repeat>
 void scan_feature(const histogram& hist, const binned_matrix& binned, index_t feature, const double* total,
                   double* scratch, Visit&& visit, Repeat&& repeat) {
@@ -83,6 +85,96 @@ void scan_feature(const histogram& hist, const binned_matrix& binned, index_t fe
     }
 }
 
+namespace detail {
+
+/// Whether a histogram row is all zeros (either sign): its bin holds no sample of the node and no
+/// rounding residue of a subtraction.
+inline bool zero_row(const double* row, index_t stride) {
+    for (index_t k = 0; k < stride; ++k)
+        if (row[k] != 0) return false;
+    return true;
+}
+
+} // namespace detail
+
+/// The greedy scan of one categorical feature: scan_feature's categorical branch, with
+/// best_node_split's rule (both sides at least min_side >= 1 samples, gain = w_f * score -
+/// parent_term, ties to the lower candidate) folded in. It tests the sides' counts before forming the
+/// left sums instead of after, and so skips a candidate whose bin holds no sample of the node
+/// (right count 0 < min_side) or all of them (left count 0) without scoring it: those were never
+/// scored by best_node_split either, so the choice, its gain and its ties are unchanged.
+template <split_criterion Criterion>
+void scan_categorical_node(const histogram& hist, const binned_matrix& binned, index_t feature, const double* total,
+                           double* left, double weight, double parent_term, double min_side, split_choice& best) {
+    const index_t stride = hist.stride();
+    const index_t n_outputs = hist.n_outputs();
+    const index_t first = binned.bin_offset[feature];
+    const index_t n_bins = binned.n_bins(feature);
+    const mirrored_pair mirror = mirrored_candidates(hist, first, n_bins);
+    for (index_t b = 1; b < n_bins; ++b) {
+        const double* right = hist.row(first + (b == mirror.upper ? mirror.lower : b));
+        // The counts as scan_feature forms them: right[0] and total[0] - right[0].
+        if (right[0] < min_side || total[0] - right[0] < min_side) continue;
+        for (index_t k = 0; k < stride; ++k) left[k] = total[k] - right[k];
+        const double gain = weight * Criterion::score(left, right, n_outputs) - parent_term;
+        if (gain > best.gain) best = {feature, b, gain};
+    }
+}
+
+/// What add_node_to_level adds for a categorical candidate whose bin row is all zeros (detail::
+/// zero_row), computed once per node instead of once per such candidate. scan_feature gives that
+/// candidate left = total - row and right = row. Subtracting a zero leaves every total[k] as it is,
+/// but for the sign of a zero (-0 - -0 = +0), which no score sees: criteria read sums only squared
+/// (detail::squared_mean_mass) and right's count 0 makes its term exactly 0. So score(total, zeros)
+/// is bit for bit the candidate's score, and the sides' counts are total[0] and 0.
+struct empty_bin_term {
+    double score = 0;        ///< Criterion::score of the node against an empty side, unweighted
+    bool breaks_min = false; ///< total[0] < min_side or 0 < min_side
+};
+template <split_criterion Criterion>
+empty_bin_term empty_bin_term_of(const double* total, index_t stride, double min_side) {
+    std::vector<double> left(static_cast<std::size_t>(stride));
+    const std::vector<double> zeros(static_cast<std::size_t>(stride), 0.0);
+    for (index_t k = 0; k < stride; ++k) left[static_cast<std::size_t>(k)] = total[k] - 0.0;
+    empty_bin_term term;
+    term.score = Criterion::score(left.data(), zeros.data(), stride - 1);
+    term.breaks_min = left[0] < min_side || 0.0 < min_side;
+    return term;
+}
+
+/// add_node_to_level's work for one categorical feature: scan_feature's categorical branch with its
+/// visit inlined, except that a candidate whose (mirror-substituted) row is all zeros adds the node's
+/// empty_bin_term instead of scoring the same sides again. Such a candidate separates nothing (its
+/// right side is empty), so it never sets useful; it adds w_f * empty.score, the product the full
+/// scoring forms, and is invalid exactly when the full scoring would mark it. level_score, invalid
+/// and useful come out bit for bit as scan_feature leaves them. A row of count 0 with a residue in
+/// its sums is scored in full, as before.
+template <split_criterion Criterion>
+void add_categorical_to_level(const histogram& hist, const binned_matrix& binned, index_t feature, const double* total,
+                              double* left, double weight, double min_side, const empty_bin_term& empty,
+                              std::span<double> level_score, std::span<unsigned char> invalid,
+                              std::span<unsigned char> useful) {
+    const index_t stride = hist.stride();
+    const index_t n_outputs = hist.n_outputs();
+    const index_t first = binned.bin_offset[feature];
+    const index_t n_bins = binned.n_bins(feature);
+    const double empty_score = weight * empty.score;
+    const mirrored_pair mirror = mirrored_candidates(hist, first, n_bins);
+    for (index_t b = 1; b < n_bins; ++b) {
+        const auto c = static_cast<std::size_t>(first + b);
+        const double* right = hist.row(first + (b == mirror.upper ? mirror.lower : b));
+        if (right[0] == 0 && detail::zero_row(right, stride)) {
+            level_score[c] += empty_score;
+            if (empty.breaks_min) invalid[c] = 1;
+            continue;
+        }
+        for (index_t k = 0; k < stride; ++k) left[k] = total[k] - right[k];
+        level_score[c] += weight * Criterion::score(left, right, n_outputs);
+        if (left[0] < min_side || right[0] < min_side) invalid[c] = 1;
+        if (left[0] > 0 && right[0] > 0) useful[c] = 1;
+    }
+}
+
 /// Settings shared by the split searches.
 struct split_constraints {
     /// Each side of a split needs at least this many samples; an empty side is never a split.
@@ -113,6 +205,11 @@ split_choice best_node_split(const histogram& hist, const binned_matrix& binned,
         double* scratch = scratch_of_features.data() + 2 * hist.stride() * f;
         const double weight = constraints.feature_weights[static_cast<std::size_t>(f)];
         split_choice& best = per_feature[static_cast<std::size_t>(f)];
+        if (binned.is_categorical(f)) {
+            scan_categorical_node<Criterion>(hist, binned, f, total.data(), scratch, weight, parent_term, min_side,
+                                             best);
+            return;
+        }
         // A repeated candidate ties with the one before it, and ties go to the lower candidate.
         scan_feature(
             hist, binned, f, total.data(), scratch,
@@ -140,11 +237,17 @@ void add_node_to_level(const histogram& hist, const binned_matrix& binned, const
     const index_t n_outputs = hist.n_outputs();
     const auto min_side = static_cast<double>(constraints.min_data_in_leaf);
     const std::vector<double> total = node_total(hist, binned);
+    const empty_bin_term empty = empty_bin_term_of<Criterion>(total.data(), hist.stride(), min_side);
     std::vector<double> scratch_of_features(static_cast<std::size_t>(2 * hist.stride() * binned.n_features()));
     parallel_for(0, binned.n_features(), n_threads, binned.total_bins() * hist.stride(), [&](index_t f) {
         double* scratch = scratch_of_features.data() + 2 * hist.stride() * f;
         const double weight = constraints.feature_weights[static_cast<std::size_t>(f)];
         const index_t first = binned.bin_offset[f];
+        if (binned.is_categorical(f)) {
+            add_categorical_to_level<Criterion>(hist, binned, f, total.data(), scratch, weight, min_side, empty,
+                                                level_score, invalid, useful);
+            return;
+        }
         // What the last scored candidate added, for the candidates that repeat it.
         double score = 0;
         bool breaks_min = false;
