@@ -155,6 +155,25 @@ TEST_CASE("vectorised prediction with categorical features only and a one-row ba
     }
 }
 
+TEST_CASE("vectorised prediction of batches of at most 16 rows with 1 to 9 outputs") {
+    // Up to 16 rows keep up to 8 outputs' sums in registers (a MiniGrid actor-critic's 7 logits and
+    // value for 16 environments); 9 outputs take the path through memory.
+    gbrl::rng random(15);
+    for (int n_outputs = 1; n_outputs <= 9; ++n_outputs) {
+        gbrl::greedy_forest greedy(n_outputs, 2);
+        gbrl::oblivious_forest oblivious(n_outputs, 2);
+        for (int t = 0; t < 40; ++t) {
+            greedy.append(random_greedy_tree(random, t % 6, 2, 4, n_outputs));
+            oblivious.append(random_oblivious_tree(random, t % 6, 2, 4, n_outputs));
+        }
+        for (const index_t rows : {1, 7, 16, 17}) {
+            const random_batch b = make_batch(random, rows, 2, 4);
+            check_predictors(greedy, b);
+            check_predictors(oblivious, b);
+        }
+    }
+}
+
 TEST_CASE("packed trees survive a model file round trip") {
     gbrl::rng random(14);
     gbrl::greedy_forest forest(3, 4);

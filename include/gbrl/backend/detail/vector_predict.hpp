@@ -256,6 +256,23 @@ void add_trees_with_groups(const Forest& forest, const feature_view& features, i
         add_trees_avx512<Greedy, 4, Groups>(forest, features, first_tree, last_tree, begin, count, block);
         break;
     default:
+        // A batch of at most 16 rows (one environment step) keeps up to 8 outputs in registers: a
+        // shared actor-critic of 7 actions and a value (MiniGrid) avoids a load and a store per output
+        // and tree. Four register groups of 5 or more outputs would not fit the 32 registers.
+        if constexpr (Groups == 1) {
+            switch (forest.n_outputs()) {
+            case 5:
+                return add_trees_avx512<Greedy, 5, 1>(forest, features, first_tree, last_tree, begin, count, block);
+            case 6:
+                return add_trees_avx512<Greedy, 6, 1>(forest, features, first_tree, last_tree, begin, count, block);
+            case 7:
+                return add_trees_avx512<Greedy, 7, 1>(forest, features, first_tree, last_tree, begin, count, block);
+            case 8:
+                return add_trees_avx512<Greedy, 8, 1>(forest, features, first_tree, last_tree, begin, count, block);
+            default:
+                break;
+            }
+        }
         add_trees_avx512<Greedy, 0, Groups>(forest, features, first_tree, last_tree, begin, count, block);
         break;
     }
