@@ -209,10 +209,14 @@ TEST_CASE("categorical candidates keep every pair present, or the largest mean s
         for (auto& k : n_codes) k = 1 + random.below(12);
         // Every fourth trial spreads the codes far apart, past the code-indexed table's reach, so the
         // ordered-map path is checked too.
+        // Every fourth trial from the third shifts them below zero (direct bin_batch callers may pass
+        // negative codes; the ensemble rejects them).
         const std::int32_t spread = trial % 4 == 1 ? 100003 : 1;
+        const std::int32_t shift = trial % 4 == 3 ? -5 : 0;
         for (gbrl::index_t i = 0; i < rows; ++i)
             for (gbrl::index_t c = 0; c < n_categorical; ++c)
-                codes(i, c) = spread * static_cast<std::int32_t>(random.below(n_codes[static_cast<std::size_t>(c)]));
+                codes(i, c) =
+                    shift + spread * static_cast<std::int32_t>(random.below(n_codes[static_cast<std::size_t>(c)]));
         gbrl::row_matrix gradients(rows, n_outputs);
         for (gbrl::index_t i = 0; i < rows; ++i)
             for (gbrl::index_t d = 0; d < n_outputs; ++d)

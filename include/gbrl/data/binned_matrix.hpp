@@ -332,7 +332,7 @@ inline void bin_categorical(binned_matrix& binned, const feature_view& features,
         std::uint16_t* out = binned.bins.data() + (binned.n_numeric + c) * rows;
         if (codes.empty()) {
             std::fill(out, out + rows, std::uint16_t{0});
-        } else if (static_cast<index_t>(codes.back()) <= 4 * rows + 1024) {
+        } else if (codes.front() >= 0 && static_cast<index_t>(codes.back()) <= 4 * rows + 1024) {
             // Dense codes: a table from code to bin instead of a binary search per sample (whose
             // branches a predictor cannot learn).
             bin_of_code.assign(static_cast<std::size_t>(codes.back()) + 1, 0);
