@@ -18,6 +18,14 @@ TARGETS = {  # issue targets and the paper's GBRL PPO numbers (mean of the last 
     ("MountainCarContinuous-v0", "ppo"): (80, 89.4),
     ("Pendulum-v1", "ppo"): (-300, -246.9),
     ("CartPole-v1", "a2c"): (475, 500.0),
+    # MiniGrid (issue 12; the paper's Table 5, GBRL PPO): 1M steps, Fetch and FourRooms within 10M.
+    ("MiniGrid-DoorKey-5x5-v0", "ppo"): (0.95, 0.96),
+    ("MiniGrid-Empty-Random-5x5-v0", "ppo"): (0.95, 0.96),
+    ("MiniGrid-GoToDoor-5x5-v0", "ppo"): (0.95, 0.96),
+    ("MiniGrid-Fetch-5x5-N2-v0", "ppo"): (0.95, 0.96),
+    ("MiniGrid-FourRooms-v0", "ppo"): (0.56, 0.56),
+    ("MiniGrid-DoorKey-5x5-v0", "a2c"): (0.95, None),
+    ("MiniGrid-Empty-Random-5x5-v0", "a2c"): (0.95, None),
 }
 COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
 
@@ -52,6 +60,7 @@ def svg(path, title, curves):
     y_min, y_max = min(p[1] for p in points), max(p[1] for p in points)
     pad = 0.05 * (y_max - y_min or 1)
     y_min, y_max = y_min - pad, y_max + pad
+    label_digits = 2 if y_max - y_min < 10 else 0
     sx = lambda x: left + (width - left - right) * x / x_max
     sy = lambda y: height - bottom - (height - top - bottom) * (y - y_min) / (y_max - y_min)
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
@@ -62,7 +71,7 @@ def svg(path, title, curves):
         out.append(f'<line x1="{sx(x):.1f}" y1="{sy(y_min):.1f}" x2="{sx(x):.1f}" y2="{sy(y_max):.1f}" stroke="#ddd"/>'
                    f'<text x="{sx(x):.1f}" y="{height - bottom + 18}" text-anchor="middle">{int(x)}</text>')
         out.append(f'<line x1="{sx(0):.1f}" y1="{sy(y):.1f}" x2="{sx(x_max):.1f}" y2="{sy(y):.1f}" stroke="#ddd"/>'
-                   f'<text x="{left - 6}" y="{sy(y) + 4:.1f}" text-anchor="end">{y:.0f}</text>')
+                   f'<text x="{left - 6}" y="{sy(y) + 4:.1f}" text-anchor="end">{y:.{label_digits}f}</text>')
     out.append(f'<text x="{(left + width - right) / 2}" y="{height - 12}" text-anchor="middle">environment steps</text>')
     out.append(f'<text transform="translate(16,{(top + height - bottom) / 2}) rotate(-90)" text-anchor="middle">'
                'mean return, last 100 episodes</text>')
@@ -82,17 +91,21 @@ def main():
     curves_dir.mkdir(parents=True, exist_ok=True)
     runs = load_runs(root)
     print("| environment | algorithm | actor-critic | seeds | mean return, last 100 episodes | target | paper | "
-          "evaluation (mode action, 10 episodes) | wall time (s) | steps/s | trees |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "evaluation (mode action) | wall time (s) | steps/s | trees | steps |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     by_plot = {}
     for (env, algo, layout), seeds in sorted(runs.items()):
         target, paper = TARGETS.get((env, algo), (math.nan, math.nan))
+        paper = "-" if paper is None else paper
         returns = [s["mean_return_last_100"] for _, s, _ in seeds]
         evals = [s.get("eval_mean_return", math.nan) for _, s, _ in seeds]
-        met = "met" if statistics.mean(returns) >= target else f"missed by {target - statistics.mean(returns):.1f}"
-        print(f"| {env} | {algo} | {layout} | {len(seeds)} | {fmt(returns)} | {target} ({met}) | {paper} | "
-              f"{fmt(evals)} | {fmt([s['seconds'] for _, s, _ in seeds], 0)} | "
-              f"{fmt([s['steps_per_second'] for _, s, _ in seeds], 0)} | {fmt([s['trees'] for _, s, _ in seeds], 0)} |")
+        digits = 3 if env.startswith("MiniGrid") else 1
+        met = ("met" if statistics.mean(returns) >= target
+               else f"missed by {target - statistics.mean(returns):.{digits}f}")
+        print(f"| {env} | {algo} | {layout} | {len(seeds)} | {fmt(returns, digits)} | {target} ({met}) | {paper} | "
+              f"{fmt(evals, digits)} | {fmt([s['seconds'] for _, s, _ in seeds], 0)} | "
+              f"{fmt([s['steps_per_second'] for _, s, _ in seeds], 0)} | {fmt([s['trees'] for _, s, _ in seeds], 0)} | "
+              f"{fmt([s['steps'] for _, s, _ in seeds], 0)} |")
         for seed, _, rows in seeds:
             by_plot.setdefault((env, algo), []).append((f"{layout}, seed {seed}", rows))
     for (env, algo), curves in by_plot.items():

@@ -1,6 +1,10 @@
 add_executable(supervised_regression supervised_regression.cpp)
 target_link_libraries(supervised_regression PRIVATE gbrl::gbrl gbrl_warnings)
 
+# An environment of one's own with numeric and categorical columns (docs/environments.md).
+add_executable(train_inventory inventory/train_inventory.cpp)
+target_link_libraries(train_inventory PRIVATE gbrl::gbrl gbrl_warnings)
+
 # gbrl_train: the per-environment configs are compiled in, so the program needs no files beside it.
 find_package(CLI11 2 REQUIRED CONFIG)
 file(GLOB GBRL_CONFIG_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/configs/*.json)

@@ -21,6 +21,12 @@ function(gbrl_add_reference_test name tag)
 endfunction()
 gbrl_add_reference_test(rl.envs.gymnasium_parity env_parity)      # GBRL_ENV_REFERENCE_DIR
 gbrl_add_reference_test(rl.envs.minigrid_parity minigrid_parity)  # GBRL_MINIGRID_REFERENCE_DIR
+# The inventory example of docs/environments.md runs end to end (PPO on mixed observations, checkpoint).
+if(TARGET train_inventory)
+  add_test(NAME examples.train_inventory COMMAND train_inventory ${CMAKE_CURRENT_BINARY_DIR}/inventory_run)
+  set_tests_properties(examples.train_inventory PROPERTIES PASS_REGULAR_EXPRESSION "untrained -?[0-9.]+, trained"
+                                                           TIMEOUT 120)
+endif()
 add_subdirectory(cmake)
 add_subdirectory(gbrl_train)
 

@@ -13,6 +13,17 @@ add_test(NAME gbrl_train.short_run_and_resume
          COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:gbrl_train> -DWORKDIR=${work}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/train_and_resume.cmake)
 
+# MiniGrid: the categorical observation through gbrl_train, with the paper's presets (a PPO rollout is
+# 16 x 256 steps, an A2C one 128 x 10).
+add_test(NAME gbrl_train.minigrid_ppo_short_run_and_resume
+         COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:gbrl_train> -DWORKDIR=${work} -DENV_ID=MiniGrid-DoorKey-5x5-v0
+                 -DALGO=ppo -DSTEPS=4096 -DRUN=minigrid_ppo -P ${CMAKE_CURRENT_SOURCE_DIR}/train_and_resume.cmake)
+add_test(NAME gbrl_train.minigrid_a2c_short_run_and_resume
+         COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:gbrl_train> -DWORKDIR=${work} -DENV_ID=MiniGrid-Fetch-5x5-N2-v0
+                 -DALGO=a2c -DSTEPS=2560 -DRUN=minigrid_a2c -P ${CMAKE_CURRENT_SOURCE_DIR}/train_and_resume.cmake)
+set_tests_properties(gbrl_train.minigrid_ppo_short_run_and_resume gbrl_train.minigrid_a2c_short_run_and_resume
+                     PROPERTIES TIMEOUT 300)
+
 function(gbrl_train_error_test name args expect)
   add_test(NAME gbrl_train.error.${name}
            COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:gbrl_train> -DWORKDIR=${work} "-DARGS=${args}"
@@ -20,6 +31,7 @@ function(gbrl_train_error_test name args expect)
 endfunction()
 
 gbrl_train_error_test(unknown_environment "--env Foo-v0" "unknown environment \"Foo-v0\"; known: CartPole-v1")
+gbrl_train_error_test(unknown_minigrid_task "--env MiniGrid-DoorKey-7x7-v0" "MiniGrid-DoorKey-5x5-v0")
 gbrl_train_error_test(unknown_algorithm "--algo dqn" "no built-in config for algorithm \"dqn\"")
 gbrl_train_error_test(setting_of_wrong_type "--set n_envs=abc" "bad setting")
 gbrl_train_error_test(unknown_setting "--set nope=1" "unknown setting \"nope\"")

@@ -8,6 +8,7 @@
 #include <gbrl/gbrl.hpp>
 #include <gbrl/rl/actor_critic.hpp>
 #include <gbrl/rl/distributions/categorical.hpp>
+#include <gbrl/rl/envs/minigrid.hpp>
 #include <gbrl/rl/envs/time_limit.hpp>
 #include <gbrl/rl/envs/vector_env.hpp>
 #include <gbrl/rl/losses/ppo.hpp>
@@ -191,7 +192,9 @@ TEMPLATE_TEST_CASE("PPO on mixed observations learns, and a resumed run equals a
     const auto untrained = whole.evaluate(40, 77, shop{});
     whole.train();
     const auto trained = whole.evaluate(40, 77, shop{});
-    // Measured: see docs/environments.md; the margin is wide so that libm differences cannot flip it.
+    // The untrained policy's mode never orders (equal logits pick action 0) and loses goodwill every
+    // day; 100k steps of train_inventory take it from -13.6 to +10.1, and these 3,584 must already
+    // gain more than 1.0.
     CHECK(trained.mean_return > untrained.mean_return + 1.0);
     // The open column's campaigns reached the model's dictionary.
     CHECK(whole.model().categories().size(2) > 1);
@@ -207,5 +210,49 @@ TEMPLATE_TEST_CASE("PPO on mixed observations learns, and a resumed run equals a
     CHECK(resumed.model().n_trees() == whole.model().n_trees());
     CHECK(without_timing(resumed.state_json()) == without_timing(whole.state_json()));
     CHECK(resumed.evaluate(10, 5, shop{}).mean_return == whole.evaluate(10, 5, shop{}).mean_return);
+    std::filesystem::remove_all(folder);
+}
+
+TEST_CASE("PPO on MiniGrid resumes from a portable checkpoint exactly", "[rl][mixed][trainer][checkpoint][minigrid]") {
+    gbrl::rl::on_policy_config config;
+    config.env = "MiniGrid-DoorKey-5x5-v0";
+    config.n_envs = 4;
+    config.n_steps = 64;
+    config.batch_size = 128;
+    config.n_epochs = 2;
+    config.gamma = 0.99;
+    config.gae_lambda = 0.95;
+    config.policy_lr = 0.17055;
+    config.value_lr = 0.010032;
+    config.total_steps = 4 * 64 * 4;
+    config.seed = 9;
+    using ac = gbrl::rl::shared_actor_critic<ensemble_type>;
+    using trainer_type = gbrl::rl::on_policy_trainer<ac, gbrl::rl::categorical, gbrl::rl::ppo, gbrl::minigrid_env>;
+    const gbrl::minigrid_env prototype(config.env);
+    const auto settings = gbrl::rl::actor_critic_settings_for(config, prototype, 7);
+    CHECK(settings.n_numeric == 0);
+    CHECK(settings.n_categorical == 51);
+    const auto ppo = gbrl::rl::ppo_of(config);
+    trainer_type whole(config, ac(settings), gbrl::rl::categorical(7), ppo, prototype);
+    whole.train();
+    CHECK(whole.model().n_trees() == 4 * 2 * 2);
+
+    trainer_type first(config, ac(settings), gbrl::rl::categorical(7), ppo, prototype);
+    first.train_until(config.total_steps / 2);
+    const auto folder = std::filesystem::temp_directory_path() / "gbrl_minigrid_checkpoint";
+    std::filesystem::remove_all(folder);
+    gbrl::rl::save_checkpoint(first, folder);
+    auto resumed =
+        gbrl::rl::load_checkpoint<trainer_type>(folder, config, settings, gbrl::rl::categorical(7), ppo, prototype);
+    resumed.train();
+    CHECK(without_timing(resumed.state_json()) == without_timing(whole.state_json()));
+    // The environments were saved as JSON, not as bytes.
+    CHECK(whole.state_json().at("envs").contains("env_states"));
+    CHECK(resumed.evaluate(3, 1, prototype).mean_return == whole.evaluate(3, 1, prototype).mean_return);
+    // A model of MiniGrid's Fetch family has another mission vocabulary: refused for DoorKey.
+    const gbrl::minigrid_env fetch("MiniGrid-Fetch-5x5-N2-v0");
+    const auto fetch_settings = gbrl::rl::actor_critic_settings_for(config, fetch, 7);
+    CHECK_THROWS_WITH(trainer_type(config, ac(fetch_settings), gbrl::rl::categorical(7), ppo, prototype),
+                      Catch::Contains("\"mission\""));
     std::filesystem::remove_all(folder);
 }
