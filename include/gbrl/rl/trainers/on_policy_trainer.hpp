@@ -13,6 +13,7 @@
 #include "gbrl/rl/losses/actor_critic_loss.hpp"
 #include "gbrl/rl/trainers/learning_curve.hpp"
 #include "gbrl/rl/trainers/on_policy_config.hpp"
+#include "gbrl/rl/trainers/prediction_memo.hpp"
 #include "gbrl/rl/trainers/reward_normalizer.hpp"
 #include "gbrl/rl/trainers/time_breakdown.hpp"
 
@@ -27,6 +28,7 @@
 #include <optional>
 #include <span>
 #include <type_traits>
+#include <variant>
 #include <vector>
 
 namespace gbrl::rl {
@@ -220,6 +222,10 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
   private:
     using action_type = typename Env::action_type;
     static constexpr bool k_open_columns = observation_traits<typename Env::observation_type>::k_open > 0;
+    /// Observations with categorical columns repeat (a grid world's views), so a rollout remembers the
+    /// predictions of those it met (prediction_memo: the same numbers, predicted once); numeric-only
+    /// observations almost never repeat, and compile without it.
+    static constexpr bool k_memoize = vector_env<Env>::k_categorical_size > 0;
 
     /// The model, the distribution and the environment must agree on every size before training.
     void check_spaces() const {
@@ -265,6 +271,7 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
     }
 
     void collect_rollout() {
+        if constexpr (k_memoize) memo_.clear(); // the ensemble has grown since the last rollout
         const index_t n_envs = config_.n_envs;
         const index_t total = n_envs * config_.n_steps;
         const int p = model_.n_policy_outputs();
@@ -394,7 +401,18 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
 
     row_matrix predict_timed(const row_matrix& numeric, const code_matrix& codes) {
         const phase_clock clock(timing_.predict);
-        return model_.predict_raw(numeric, codes);
+        if constexpr (k_memoize) {
+            row_matrix out =
+                memo_.predict(numeric, codes, [&](const row_matrix& new_numeric, const code_matrix& new_codes) {
+                    return model_.predict_raw(new_numeric, new_codes);
+                });
+            timing_.predicted_rows = memo_.misses();
+            timing_.reused_rows = memo_.hits();
+            return out;
+        } else {
+            timing_.predicted_rows += numeric.rows();
+            return model_.predict_raw(numeric, codes);
+        }
     }
     const vector_step_result& step_timed(const row_matrix& actions) {
         const phase_clock clock(timing_.environment);
@@ -483,6 +501,10 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
     std::deque<double> recent_lengths_;
     loss_statistics last_stats_{};
     time_breakdown timing_;
+    [[no_unique_address]] std::conditional_t<
+        k_memoize, prediction_memo<vector_env<Env>::k_observation_size, vector_env<Env>::k_categorical_size>,
+        std::monostate>
+        memo_;
     std::vector<progress_record> history_;
 
     row_matrix rollout_observations_;
