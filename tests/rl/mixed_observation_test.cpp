@@ -237,6 +237,17 @@ TEST_CASE("PPO on MiniGrid resumes from a portable checkpoint exactly", "[rl][mi
     whole.train();
     CHECK(whole.model().n_trees() == 4 * 2 * 2);
 
+    // The rollout's prediction memo changes nothing but the work: the same run without it ends in the
+    // same state, bit for bit, having predicted every row.
+    auto unmemoized = config;
+    unmemoized.memoize_predictions = false;
+    trainer_type plain(unmemoized, ac(settings), gbrl::rl::categorical(7), ppo, prototype);
+    plain.train();
+    CHECK(without_timing(plain.state_json()) == without_timing(whole.state_json()));
+    CHECK(plain.timing().reused_rows == 0);
+    CHECK(whole.timing().reused_rows > 0);
+    CHECK(whole.timing().predicted_rows + whole.timing().reused_rows == plain.timing().predicted_rows);
+
     trainer_type first(config, ac(settings), gbrl::rl::categorical(7), ppo, prototype);
     first.train_until(config.total_steps / 2);
     const auto folder = std::filesystem::temp_directory_path() / "gbrl_minigrid_checkpoint";

@@ -44,6 +44,9 @@ struct on_policy_config {
     int n_threads = 0;
     double log_interval_seconds = 2;   ///< progress line interval
     long long checkpoint_interval = 0; ///< steps between checkpoints; 0: only at the end
+    /// Predict each distinct observation once per rollout (environments with categorical columns;
+    /// prediction_memo.hpp). The results are the same either way; off only to measure or to check that.
+    bool memoize_predictions = true;
 
     void validate() const {
         auto positive = [](const char* name, double value) {
@@ -91,7 +94,8 @@ struct on_policy_config {
                                                 gae_lambda, normalize_advantage, clip_range, clip_range_vf, ent_coef,
                                                 vf_coef, policy_lr, value_lr, max_policy_grad_norm, max_value_grad_norm,
                                                 log_std_init, log_std_lr, log_std_lr_final, normalize_reward,
-                                                total_steps, seed, n_threads, log_interval_seconds, checkpoint_interval)
+                                                total_steps, seed, n_threads, log_interval_seconds, checkpoint_interval,
+                                                memoize_predictions)
 };
 
 } // namespace gbrl::rl

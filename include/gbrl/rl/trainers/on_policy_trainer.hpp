@@ -402,12 +402,18 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
     row_matrix predict_timed(const row_matrix& numeric, const code_matrix& codes) {
         const phase_clock clock(timing_.predict);
         if constexpr (k_memoize) {
+            if (!config_.memoize_predictions) {
+                timing_.predicted_rows += numeric.rows();
+                return model_.predict_raw(numeric, codes);
+            }
+            const long long misses_before = memo_.misses();
+            const long long hits_before = memo_.hits();
             row_matrix out =
                 memo_.predict(numeric, codes, [&](const row_matrix& new_numeric, const code_matrix& new_codes) {
                     return model_.predict_raw(new_numeric, new_codes);
                 });
-            timing_.predicted_rows = memo_.misses();
-            timing_.reused_rows = memo_.hits();
+            timing_.predicted_rows += memo_.misses() - misses_before;
+            timing_.reused_rows += memo_.hits() - hits_before;
             return out;
         } else {
             timing_.predicted_rows += numeric.rows();
