@@ -8,6 +8,7 @@
 // the last level fills the run of heap leaves under it. Deeper trees are not packed; the predictor
 // walks them one sample at a time.
 
+#include "gbrl/core/aligned_allocator.hpp"
 #include "gbrl/tree/split_condition.hpp"
 
 #include <algorithm>
@@ -20,7 +21,7 @@ namespace gbrl {
 namespace detail {
 
 /// Drops the elements past `size` (never allocates: rolling back a failed append).
-template <class T> void shrink_to(std::vector<T>& values, std::size_t size) {
+template <class T, class Allocator> void shrink_to(std::vector<T, Allocator>& values, std::size_t size) {
     if (values.size() > size) values.erase(values.begin() + static_cast<std::ptrdiff_t>(size), values.end());
 }
 
@@ -161,8 +162,9 @@ class packed_trees {
     std::vector<int> depth_;
     std::vector<std::int64_t> condition_begin_;
     std::vector<std::int64_t> leaf_begin_;
-    std::vector<split_condition> conditions_;
-    std::vector<float> leaves_;
+    // Cache-line aligned: each output's 16 leaves of a depth-4 tree are one aligned 64-byte load.
+    std::vector<split_condition, detail::aligned_allocator<split_condition>> conditions_;
+    std::vector<float, detail::aligned_allocator<float>> leaves_;
 };
 
 } // namespace gbrl

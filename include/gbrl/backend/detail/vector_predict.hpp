@@ -18,6 +18,7 @@
 // The AVX-512 code is compiled for that instruction set through function attributes and chosen at
 // run time, so the library's interface needs no -march flag and runs on any x86-64.
 
+#include "gbrl/core/aligned_allocator.hpp"
 #include "gbrl/core/threading.hpp"
 #include "gbrl/data/feature_view.hpp"
 #include "gbrl/tree/greedy_forest.hpp"
@@ -108,10 +109,11 @@ std::vector<char> features_tested(const Forest& forest, index_t first_tree, inde
 #endif
 
 /// One block's samples, feature-major: row f holds feature f of the block's 64 samples.
+/// Cache-line aligned, so that each 16-lane load of a row is one line.
 struct transposed_block {
-    std::vector<float> numeric;     // n_numeric x 64
-    std::vector<std::int32_t> code; // n_categorical x 64
-    std::vector<float> sums;        // n_outputs x 64: the predictions being accumulated
+    std::vector<float, aligned_allocator<float>> numeric;            // n_numeric x 64
+    std::vector<std::int32_t, aligned_allocator<std::int32_t>> code; // n_categorical x 64
+    std::vector<float, aligned_allocator<float>> sums; // n_outputs x 64: the predictions being accumulated
 };
 
 /// 16 lanes of "goes right" for one condition; `lane` is the first of the 16 samples.
