@@ -67,10 +67,6 @@ template <class Ensemble> void extend_categories(Ensemble& model, const category
     }
 }
 
-inline category_dictionary dictionary_of(const std::vector<std::vector<std::string>>& categories) {
-    return category_dictionary::from_names(categories);
-}
-
 /// Throws unless the gradients of a minibatch agree with its number of observations.
 inline void check_minibatch(index_t n_observations, const row_matrix& policy_gradients,
                             const std::vector<float>& value_gradients, int n_policy_outputs) {
@@ -110,7 +106,7 @@ template <class Ensemble> class shared_actor_critic {
 
     explicit shared_actor_critic(const actor_critic_settings& settings)
         : settings_(settings.validated()), model_(ensemble_settings_of(settings)) {
-        rl::extend_categories(model_, dictionary_of(settings_.categories));
+        rl::extend_categories(model_, category_dictionary::from_names(settings_.categories));
     }
     shared_actor_critic(const actor_critic_settings& settings, Ensemble model)
         : settings_(settings.validated()), model_(std::move(model)) {
@@ -218,7 +214,7 @@ template <class Ensemble> class separate_actor_critic {
         : settings_(settings.validated()),
           policy_(settings_of(settings, settings.n_policy_outputs, settings.policy_lr)),
           value_(settings_of(settings, 1, settings.value_lr)) {
-        extend_categories(dictionary_of(settings_.categories));
+        extend_categories(category_dictionary::from_names(settings_.categories));
     }
     separate_actor_critic(const actor_critic_settings& settings, Ensemble policy, Ensemble value)
         : settings_(settings.validated()), policy_(std::move(policy)), value_(std::move(value)) {

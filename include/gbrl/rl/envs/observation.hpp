@@ -46,7 +46,6 @@ struct categorical_space {
         for (const auto& column : columns) n += column.open ? 1 : 0;
         return n;
     }
-    [[nodiscard]] index_t n_closed() const { return size() - n_open(); }
 
     /// Throws value_error unless column names are given, vocabularies hold distinct strings and the
     /// open columns come last; `who` names the environment in the message.

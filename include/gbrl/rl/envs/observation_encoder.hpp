@@ -17,6 +17,20 @@
 
 namespace gbrl {
 
+/// The first column of `space` whose vocabulary `dictionary` does not start with, in code order (a
+/// dictionary of another environment's model, say), or -1 when every column's does.
+inline int column_not_starting_with_vocabulary(const category_dictionary& dictionary, const categorical_space& space) {
+    for (std::size_t c = 0; c < space.columns.size(); ++c) {
+        const auto column = static_cast<int>(c);
+        const auto& vocabulary = space.columns[c].vocabulary;
+        if (column >= dictionary.n_features() || dictionary.size(column) < static_cast<std::int32_t>(vocabulary.size()))
+            return column;
+        for (std::size_t k = 0; k < vocabulary.size(); ++k)
+            if (dictionary.name(column, static_cast<std::int32_t>(k)) != vocabulary[k]) return column;
+    }
+    return -1;
+}
+
 /// Writes observations of one environment type into matrix rows and checks them on the way.
 ///
 /// A closed column's code outside its vocabulary, or a numeric value that is NaN or infinite, throws
@@ -30,7 +44,6 @@ template <environment Env> class observation_encoder {
     static constexpr index_t k_numeric = traits::k_numeric;
     static constexpr index_t k_categorical = traits::k_codes + traits::k_open;
 
-    observation_encoder() = default;
     explicit observation_encoder(const Env& prototype)
         : id_(environment_id(prototype)), space_(categorical_space_of(prototype)),
           dictionary_(static_cast<int>(space_.size())) {
@@ -58,11 +71,10 @@ template <environment Env> class observation_encoder {
     void restore_categories(const category_dictionary& saved) {
         detail::require(saved.n_features() == dictionary_.n_features(), id_, ": the saved dictionary has ",
                         saved.n_features(), " categorical columns, the environment ", dictionary_.n_features());
-        for (int c = 0; c < saved.n_features(); ++c)
-            for (std::int32_t k = 0; k < vocabulary_sizes_[static_cast<std::size_t>(c)]; ++k)
-                detail::require(k < saved.size(c) && saved.name(c, k) == dictionary_.name(c, k), id_,
-                                ": the saved dictionary of column \"", space_.columns[static_cast<std::size_t>(c)].name,
-                                "\" does not start with the environment's vocabulary");
+        const int mismatch = column_not_starting_with_vocabulary(saved, space_);
+        detail::require(mismatch < 0, id_, ": the saved dictionary of column \"",
+                        mismatch < 0 ? std::string() : space_.columns[static_cast<std::size_t>(mismatch)].name,
+                        "\" does not start with the environment's vocabulary");
         dictionary_ = saved;
     }
 

@@ -247,17 +247,11 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
                                      vector_env<Env>::k_categorical_size,
                                      " categorical columns, the actor-critic was made for ", settings.n_numeric,
                                      " and ", settings.n_categorical);
-        const category_dictionary& model_categories = model_.categories();
         const categorical_space& space = envs_.categorical_space();
-        for (std::size_t c = 0; c < space.columns.size(); ++c) {
-            const auto& vocabulary = space.columns[c].vocabulary;
-            const auto column = static_cast<int>(c);
-            bool same = model_categories.size(column) >= static_cast<std::int32_t>(vocabulary.size());
-            for (std::size_t k = 0; same && k < vocabulary.size(); ++k)
-                same = model_categories.name(column, static_cast<std::int32_t>(k)) == vocabulary[k];
-            detail::require(same, id, ": the actor-critic's categories of column \"", space.columns[c].name,
-                            "\" are not the environment's vocabulary (a model made for another environment?)");
-        }
+        const int mismatch = column_not_starting_with_vocabulary(model_.categories(), space);
+        detail::require(mismatch < 0, id, ": the actor-critic's categories of column \"",
+                        mismatch < 0 ? std::string() : space.columns[static_cast<std::size_t>(mismatch)].name,
+                        "\" are not the environment's vocabulary (a model made for another environment?)");
     }
 
     action_type to_env_action(const std::vector<float>& action) const {
@@ -289,7 +283,6 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         std::vector<std::uint8_t> done(static_cast<std::size_t>(n_envs));
 
         for (int t = 0; t < config_.n_steps; ++t) {
-            if constexpr (k_open_columns) model_.extend_categories(envs_.categories());
             const row_matrix raw = predict_timed(observations_, codes_);
             if constexpr (vector_env<Env>::k_categorical_size > 0)
                 rollout_codes_.middleRows(t * n_envs, n_envs) = codes_;
@@ -326,7 +319,6 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
             codes_ = result.codes;
         }
 
-        if constexpr (k_open_columns) model_.extend_categories(envs_.categories());
         const row_matrix last = predict_timed(observations_, codes_);
         std::vector<double> last_values(static_cast<std::size_t>(n_envs));
         for (index_t e = 0; e < n_envs; ++e) last_values[static_cast<std::size_t>(e)] = last(e, p);
@@ -365,7 +357,6 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
             finals.row(static_cast<index_t>(k)) = result.final_observations.row(rows[k]);
             final_codes.row(static_cast<index_t>(k)) = result.final_codes.row(rows[k]);
         }
-        if constexpr (k_open_columns) model_.extend_categories(envs_.categories());
         const row_matrix raw = predict_timed(finals, final_codes);
         for (std::size_t k = 0; k < rows.size(); ++k)
             rewards[static_cast<std::size_t>(rows[k])] +=
@@ -399,8 +390,11 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
                        sum.clip_fraction * scale};
     }
 
+    /// Every predict of the rollout goes through here: open columns' new strings reach the model's
+    /// dictionaries first, then the memo (or the model) predicts.
     row_matrix predict_timed(const row_matrix& numeric, const code_matrix& codes) {
         const phase_clock clock(timing_.predict);
+        if constexpr (k_open_columns) model_.extend_categories(envs_.categories());
         if constexpr (k_memoize) {
             if (!config_.memoize_predictions) {
                 timing_.predicted_rows += numeric.rows();
