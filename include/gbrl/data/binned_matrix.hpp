@@ -69,6 +69,13 @@ inline std::vector<double> squared_norms(const float* split_gradients, index_t r
     return norms;
 }
 
+/// True when codes in [smallest, largest] may index a table instead of a map or a search: they are
+/// not negative and the table is not much larger than the batch (codes are dense in practice, but a
+/// caller may pass any).
+inline bool fits_code_table(std::int32_t smallest, std::int32_t largest, index_t rows) {
+    return smallest >= 0 && static_cast<index_t>(largest) <= 4 * rows + 1024;
+}
+
 /// The categories of categorical feature c present in the batch, in code order, with their stats,
 /// through an ordered map: for codes spread too far apart for a table indexed by code.
 inline std::vector<category_stats> categories_present_sparse(const feature_view& features, index_t c,
@@ -109,8 +116,8 @@ inline std::vector<std::vector<category_stats>> categories_present(const feature
     std::vector<index_t> offset(static_cast<std::size_t>(n_categorical), -1);
     index_t table_size = 0;
     for (index_t c = 0; c < n_categorical; ++c)
-        if (smallest[static_cast<std::size_t>(c)] >= 0 &&
-            static_cast<index_t>(largest[static_cast<std::size_t>(c)]) <= 4 * features.rows() + 1024) {
+        if (fits_code_table(smallest[static_cast<std::size_t>(c)], largest[static_cast<std::size_t>(c)],
+                            features.rows())) {
             offset[static_cast<std::size_t>(c)] = table_size;
             table_size += static_cast<index_t>(largest[static_cast<std::size_t>(c)]) + 1;
         }
@@ -332,7 +339,7 @@ inline void bin_categorical(binned_matrix& binned, const feature_view& features,
         std::uint16_t* out = binned.bins.data() + (binned.n_numeric + c) * rows;
         if (codes.empty()) {
             std::fill(out, out + rows, std::uint16_t{0});
-        } else if (codes.front() >= 0 && static_cast<index_t>(codes.back()) <= 4 * rows + 1024) {
+        } else if (detail::fits_code_table(codes.front(), codes.back(), rows)) {
             // Dense codes: a table from code to bin instead of a binary search per sample (whose
             // branches a predictor cannot learn).
             bin_of_code.assign(static_cast<std::size_t>(codes.back()) + 1, 0);
