@@ -19,18 +19,25 @@ namespace {
 
 enum node_status : int { k_absent = 0, k_split = 1, k_leaf = 2 };
 
-/// The device's record of the greedy tree being grown: four words per heap slot (status, feature,
-/// candidate, threshold bits), then the leaf values per slot (float bits).
+/// The device's record of the greedy tree being grown: five words per heap slot (status, feature,
+/// candidate, threshold bits, split gain as float bits), then the leaf values per slot (float bits),
+/// then each leaf slot's sample count (its cover; an inner node's is the sum of its children's).
+constexpr std::size_t k_slot_words = 5;
 struct greedy_record {
     int* words;
-    __device__ int& status(int slot) const { return words[4 * slot]; }
-    __device__ int& feature(int slot) const { return words[4 * slot + 1]; }
-    __device__ int& bin(int slot) const { return words[4 * slot + 2]; }
-    __device__ int& threshold_bits(int slot) const { return words[4 * slot + 3]; }
+    __device__ int& status(int slot) const { return words[k_slot_words * slot]; }
+    __device__ int& feature(int slot) const { return words[k_slot_words * slot + 1]; }
+    __device__ int& bin(int slot) const { return words[k_slot_words * slot + 2]; }
+    __device__ int& threshold_bits(int slot) const { return words[k_slot_words * slot + 3]; }
+    __device__ int& gain_bits(int slot) const { return words[k_slot_words * slot + 4]; }
 };
+std::size_t greedy_slots(int max_depth) { return (std::size_t{2} << max_depth) - 1; }
+std::size_t greedy_leaf_value_offset(int max_depth) { return k_slot_words * greedy_slots(max_depth); }
+std::size_t greedy_leaf_count_offset(int max_depth, index_t n_outputs) {
+    return greedy_leaf_value_offset(max_depth) + greedy_slots(max_depth) * static_cast<std::size_t>(n_outputs);
+}
 std::size_t greedy_record_words(int max_depth, index_t n_outputs) {
-    const std::size_t slots = (std::size_t{2} << max_depth) - 1;
-    return slots * (4 + static_cast<std::size_t>(n_outputs));
+    return greedy_leaf_count_offset(max_depth, n_outputs) + greedy_slots(max_depth);
 }
 
 /// Block (feature f, node): the node's best candidate of feature f, by gain w_f * score - parent
@@ -126,6 +133,7 @@ __global__ void choose_node_splits_kernel(greedy_record record, level_args a, co
     }
     const int j = best_bin[static_cast<std::size_t>(node) * a.n_features + top_f];
     record.status(slot) = k_split;
+    record.gain_bits(slot) = __float_as_int(recorded_gain(top));
     record.feature(slot) = top_f;
     record.bin(slot) = j;
     record.threshold_bits(slot) = threshold_bits_of(a, thresholds, n_bins, top_f, j);
@@ -168,22 +176,29 @@ greedy_tree tree_from_record(const std::vector<int>& words, const growth_request
     const int max_depth = q.max_depth;
     const auto n_outputs = static_cast<int>(q.n_outputs);
     const int n_slots = (2 << max_depth) - 1;
-    const float* leaf_values = reinterpret_cast<const float*>(words.data() + 4 * static_cast<std::size_t>(n_slots));
+    const float* leaf_values = reinterpret_cast<const float*>(words.data() + greedy_leaf_value_offset(max_depth));
+    const int* leaf_counts = words.data() + greedy_leaf_count_offset(max_depth, q.n_outputs);
     std::vector<std::int32_t> id_of(static_cast<std::size_t>(n_slots), -1);
+    std::vector<std::int32_t> slot_of(1, 0);
     greedy_tree tree;
     tree.nodes.emplace_back();
+    tree.gains.push_back(0.0f);
     id_of[0] = 0;
     for (int level = 0; level <= max_depth; ++level)
         for (int slot = (1 << level) - 1; slot < (2 << level) - 1; ++slot) {
             const std::int32_t id = id_of[static_cast<std::size_t>(slot)];
             if (id < 0) continue;
-            const int* w = words.data() + 4 * static_cast<std::size_t>(slot);
+            const int* w = words.data() + k_slot_words * static_cast<std::size_t>(slot);
             if (level < max_depth && w[0] == k_split) {
                 const auto left = static_cast<std::int32_t>(tree.nodes.size());
                 greedy_node& inner = tree.nodes[static_cast<std::size_t>(id)];
                 inner.condition = condition_from_device(q, w[1], w[2], w[3]);
                 inner.left = left;
+                std::memcpy(&tree.gains[static_cast<std::size_t>(id)], &w[4], sizeof(float));
                 tree.nodes.resize(tree.nodes.size() + 2);
+                tree.gains.resize(tree.gains.size() + 2, 0.0f);
+                slot_of.push_back(2 * slot + 1);
+                slot_of.push_back(2 * slot + 2);
                 id_of[static_cast<std::size_t>(2 * slot + 1)] = left;
                 id_of[static_cast<std::size_t>(2 * slot + 2)] = left + 1;
             } else {
@@ -193,6 +208,14 @@ greedy_tree tree_from_record(const std::vector<int>& words, const growth_request
                 tree.leaf_values.insert(tree.leaf_values.end(), values, values + n_outputs);
             }
         }
+    // Covers: a leaf's is its sample count; children follow their parent, so a backward pass sums them.
+    tree.covers.assign(tree.nodes.size(), 0.0f);
+    for (std::size_t k = tree.nodes.size(); k-- > 0;) {
+        const greedy_node& node = tree.nodes[k];
+        tree.covers[k] = node.is_leaf() ? static_cast<float>(leaf_counts[slot_of[k]])
+                                        : tree.covers[static_cast<std::size_t>(node.left)] +
+                                              tree.covers[static_cast<std::size_t>(node.left) + 1];
+    }
     return tree;
 }
 
@@ -211,7 +234,7 @@ greedy_tree context::grow_greedy(const growth_request& q) {
 
     const int n_slots = (2 << depth) - 1;
     const std::size_t words = greedy_record_words(depth, D);
-    const tree_buffers buffers = prepare_tree_buffers(c, batch, depth, words, static_cast<std::size_t>(n_slots));
+    const tree_buffers buffers = prepare_tree_buffers(c, batch, depth, words);
     const greedy_record record{s.state.data()};
     const std::size_t max_nodes = std::size_t{1} << (depth - 1); // of the deepest level with histograms
     s.node_gain.reserve(max_nodes * F);
@@ -235,8 +258,9 @@ greedy_tree context::grow_greedy(const growth_request& q) {
 
     // Leaves: the nodes still open after the last level are leaves at depth max_depth.
     enqueue_leaf_values(s.raw_gradients.data(), rows, D, s.node_of.data(), (1 << depth) - 1, n_slots,
-                        s.leaf_sums.reserve(static_cast<std::size_t>(n_slots) * D), buffers.leaf_counts,
-                        reinterpret_cast<float*>(s.state.data() + 4 * static_cast<std::size_t>(n_slots)), stream);
+                        s.leaf_sums.reserve(static_cast<std::size_t>(n_slots) * D),
+                        s.state.data() + greedy_leaf_count_offset(depth, D),
+                        reinterpret_cast<float*>(s.state.data() + greedy_leaf_value_offset(depth)), stream);
     const std::vector<int> result = download_record(c, words);
     return tree_from_record(result, q);
 }

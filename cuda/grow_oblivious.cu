@@ -24,11 +24,16 @@ struct tree_record {
     __device__ int& feature(int level) const { return words[2 + 2 * level]; }
     __device__ int& bin(int level) const { return words[3 + 2 * level]; }
     __device__ int& threshold_bits(int level) const { return words[2 + 2 * max_depth + level]; }
+    __device__ int& gain_bits(int level) const { return words[2 + 3 * max_depth + level]; }
 };
-/// Where the leaf values (float bits, 2^max_depth x D) follow the levels in the record.
-std::size_t record_leaf_offset(int max_depth) { return 2 + 3 * static_cast<std::size_t>(max_depth); }
-std::size_t record_words(int max_depth, index_t n_outputs) {
+/// Where the leaf values (float bits, 2^max_depth x D) follow the levels in the record, and after
+/// them the leaves' sample counts (their covers).
+std::size_t record_leaf_offset(int max_depth) { return 2 + 4 * static_cast<std::size_t>(max_depth); }
+std::size_t record_count_offset(int max_depth, index_t n_outputs) {
     return record_leaf_offset(max_depth) + (std::size_t{1} << max_depth) * n_outputs;
+}
+std::size_t record_words(int max_depth, index_t n_outputs) {
+    return record_count_offset(max_depth, n_outputs) + (std::size_t{1} << max_depth);
 }
 
 /// Block (feature f, node): the score of each of f's candidates in the node (a candidate after an
@@ -141,6 +146,7 @@ __global__ void choose_split_kernel(tree_record record, level_args a, const doub
     record.feature(level) = top_f;
     record.bin(level) = best_bin[top_f];
     record.threshold_bits(level) = threshold_bits_of(a, thresholds, n_bins, top_f, best_bin[top_f]);
+    record.gain_bits(level) = __float_as_int(recorded_gain(top));
     record.n_levels() = level + 1;
 }
 
@@ -200,7 +206,7 @@ oblivious_tree context::grow_oblivious(const growth_request& q) {
     const int bin_stride = batch.bin_stride;
     const std::size_t words = record_words(depth, D);
     const std::size_t n_leaves = std::size_t{1} << depth;
-    const tree_buffers buffers = prepare_tree_buffers(c, batch, depth, words, n_leaves);
+    const tree_buffers buffers = prepare_tree_buffers(c, batch, depth, words);
     const std::size_t per_level = (std::size_t{1} << (depth - 1)) * F * bin_stride; // the deepest level's
     s.level_score.reserve(per_level + F);
     double* node_scores = s.level_score.data();
@@ -230,18 +236,25 @@ oblivious_tree context::grow_oblivious(const growth_request& q) {
 
     // Leaves (written as float bits into the record, so that one transfer brings the tree back).
     enqueue_leaf_values(s.raw_gradients.data(), rows, D, s.node_of.data(), 0, static_cast<int>(n_leaves),
-                        s.leaf_sums.reserve(n_leaves * D), buffers.leaf_counts,
+                        s.leaf_sums.reserve(n_leaves * D), s.state.data() + record_count_offset(depth, D),
                         reinterpret_cast<float*>(s.state.data() + record_leaf_offset(depth)), stream);
     const std::vector<int> result = download_record(c, words);
 
     oblivious_tree tree;
     const int levels = result[1];
-    for (int l = 0; l < levels; ++l)
+    for (int l = 0; l < levels; ++l) {
         tree.levels.push_back(
             condition_from_device(q, result[2 + 2 * l], result[3 + 2 * l], result[2 + 2 * depth + l]));
-    const std::size_t n_values = (std::size_t{1} << levels) * D;
+        float gain = 0;
+        std::memcpy(&gain, &result[2 + 3 * static_cast<std::size_t>(depth) + l], sizeof(float));
+        tree.level_gains.push_back(gain);
+    }
+    const std::size_t n_leaves_grown = std::size_t{1} << levels;
+    const std::size_t n_values = n_leaves_grown * D;
     tree.leaf_values.resize(n_values);
     std::memcpy(tree.leaf_values.data(), &result[record_leaf_offset(depth)], n_values * sizeof(float));
+    const int* counts = &result[record_count_offset(depth, D)];
+    tree.leaf_covers.assign(counts, counts + n_leaves_grown);
     return tree;
 }
 } // namespace gbrl::cuda_detail

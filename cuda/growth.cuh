@@ -215,15 +215,13 @@ void enqueue_level_histograms(const level_args& a, cudaStream_t stream);
 
 /// Device memory of one tree's growth, made ready on the stream: the histograms of two levels (as
 /// many nodes as the deepest level with histograms has), node_of all 0 (every sample at the root),
-/// the node counts of two levels (2^depth each; the root's is rows) followed by leaf_counts more
-/// ints, and the record (record_words ints of c.growth.state) all 0.
+/// the node counts of two levels (2^depth each; the root's is rows), and the record (record_words
+/// ints of c.growth.state, which also receives the leaves' sample counts) all 0.
 struct tree_buffers {
     double* hist[2];
     int* counts[2];
-    int* leaf_counts;
 };
-tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, int depth, std::size_t record_words,
-                                  std::size_t leaf_counts);
+tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, int depth, std::size_t record_words);
 
 /// The level's arguments that do not change from level to level (the rest is set per level).
 level_args level_arguments(const growth_scratch& s, const staged_batch& batch);

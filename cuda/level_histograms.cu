@@ -188,8 +188,7 @@ void enqueue_leaf_values(const float* raw, int rows, int n_outputs, const int* n
                      stream, sums, counts, n_outputs, n_leaves, values);
 }
 
-tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, int depth, std::size_t record_words,
-                                  std::size_t leaf_counts) {
+tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, int depth, std::size_t record_words) {
     growth_scratch& s = c.growth;
     const std::size_t per_node = static_cast<std::size_t>(batch.n_features) * batch.bin_stride * (batch.n_outputs + 1);
     const std::size_t max_nodes = std::size_t{1} << (depth - 1);
@@ -199,11 +198,9 @@ tree_buffers prepare_tree_buffers(context_impl& c, const staged_batch& batch, in
     s.node_of.reserve(static_cast<std::size_t>(batch.rows));
     GBRL_CUDA_CHECK(cudaMemsetAsync(s.node_of.data(), 0, static_cast<std::size_t>(batch.rows) * sizeof(int), c.stream));
     const std::size_t per_level = std::size_t{1} << depth;
-    s.counts.reserve(2 * per_level + leaf_counts);
+    s.counts.reserve(2 * per_level);
     GBRL_CUDA_CHECK(cudaMemcpyAsync(s.counts.data(), &batch.rows, sizeof(int), cudaMemcpyHostToDevice, c.stream));
-    return {{s.hist.data(), s.hist.data() + max_nodes * per_node},
-            {s.counts.data(), s.counts.data() + per_level},
-            s.counts.data() + 2 * per_level};
+    return {{s.hist.data(), s.hist.data() + max_nodes * per_node}, {s.counts.data(), s.counts.data() + per_level}};
 }
 
 level_args level_arguments(const growth_scratch& s, const staged_batch& batch) {

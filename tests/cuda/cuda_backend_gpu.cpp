@@ -273,7 +273,30 @@ void check_trees(int n_outputs, index_t rows, int n_numeric, int n_categorical, 
     for (std::size_t k = 0; k < a.size(); ++k)
         worst = std::max(worst, std::abs(double(a[k]) - b[k]) / std::max(1e-3, std::abs(double(a[k]))));
     CHECK(worst <= 1e-5);
-    if constexpr (std::is_same_v<typename Learner::tree_type, gbrl::greedy_tree>) {
+    // Growth statistics (covers exact; gains from double histograms summed in another order).
+    constexpr bool greedy = std::is_same_v<typename Learner::tree_type, gbrl::greedy_tree>;
+    const auto covers = [&](const auto& forest) {
+        if constexpr (requires { forest.covers(); })
+            return forest.covers();
+        else
+            return forest.leaf_covers();
+    };
+    const auto gains = [&](const auto& forest) {
+        if constexpr (requires { forest.gains(); })
+            return forest.gains();
+        else
+            return forest.level_gains();
+    };
+    CHECK(covers(cpu.forest()) == covers(gpu.forest()));
+    const std::vector<float> cpu_gains = gains(cpu.forest());
+    const std::vector<float> gpu_gains = gains(gpu.forest());
+    REQUIRE(cpu_gains.size() == gpu_gains.size());
+    double worst_gain = 0;
+    for (std::size_t k = 0; k < cpu_gains.size(); ++k)
+        worst_gain = std::max(worst_gain, std::abs(double(cpu_gains[k]) - gpu_gains[k]) /
+                                              std::max(1e-6, std::abs(double(cpu_gains[k]))));
+    CHECK(worst_gain <= 1e-5);
+    if constexpr (greedy) {
         // The whole layout: node order, children, leaf numbering.
         const auto& cpu_nodes = cpu.forest().nodes();
         const auto& gpu_nodes = gpu.forest().nodes();

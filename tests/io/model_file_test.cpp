@@ -283,9 +283,11 @@ TEST_CASE("a wrong version, format or model type fails with model_file_error", "
     for (const gbrl::file_format format : {gbrl::file_format::json, gbrl::file_format::cbor}) {
         INFO("format " << format_name(format));
         nlohmann::json version = document;
-        version["version"] = 2;
+        version["version"] = 3;
         CHECK_THROWS_AS(gbrl::load<greedy_l2>(write_document(version, format)), gbrl::model_file_error);
-        CHECK_THROWS_WITH(gbrl::load<greedy_l2>(write_document(version, format)), Contains("version 2"));
+        CHECK_THROWS_WITH(gbrl::load<greedy_l2>(write_document(version, format)), Contains("version 3"));
+        version["version"] = 0;
+        CHECK_THROWS_WITH(gbrl::load<greedy_l2>(write_document(version, format)), Contains("version 0"));
         version["version"] = "1";
         CHECK_THROWS_AS(gbrl::load<greedy_l2>(write_document(version, format)), gbrl::model_file_error);
         version.erase("version");
@@ -401,11 +403,22 @@ TEMPLATE_TEST_CASE("a file whose checksum matches but whose content is inconsist
         {"a negative feature", [](nlohmann::json& m) { m["forest"]["conditions"]["feature"][0] = -1; }},
         {"condition arrays of different lengths",
          [](nlohmann::json& m) { m["forest"]["conditions"]["threshold"].erase(0); }},
+        {"no covers", [=](nlohmann::json& m) { m["forest"].erase(greedy ? "covers" : "leaf_covers"); }},
+        {"a missing cover", [=](nlohmann::json& m) { m["forest"][greedy ? "covers" : "leaf_covers"].erase(0); }},
+        {"a negative cover", [=](nlohmann::json& m) { m["forest"][greedy ? "covers" : "leaf_covers"][1] = -3.0; }},
+        {"a cover marked unrecorded in a recorded tree",
+         [=](nlohmann::json& m) { m["forest"][greedy ? "covers" : "leaf_covers"][1] = gbrl::k_unrecorded_cover; }},
+        {"a missing gain", [=](nlohmann::json& m) { m["forest"][greedy ? "gains" : "level_gains"].erase(0); }},
+        {"a gain that is a string",
+         [=](nlohmann::json& m) { m["forest"][greedy ? "gains" : "level_gains"][0] = "large"; }},
     };
     for (const auto& [what, change] : changes) {
         INFO(what);
         CHECK_THROWS_AS(load_changed(change), gbrl::model_file_error);
     }
+    if (greedy) // an inner node's cover is the sum of its children's
+        CHECK_THROWS_WITH(load_changed([](nlohmann::json& m) { m["forest"]["covers"][0] = 1e6; }),
+                          Catch::Matchers::Contains("but its children"));
 
     // A categorical split on a code the dictionary does not have.
     const auto conditions = document["model"]["forest"]["conditions"];

@@ -46,20 +46,28 @@ inline nlohmann::json forest_to_json(const greedy_forest& forest) {
             {"leaf", detail::column<std::int32_t>(forest.nodes(), [](const greedy_node& n) { return n.leaf; })},
             {"node_begin", forest.node_begin()},
             {"leaf_begin", forest.leaf_begin()},
-            {"leaf_values", forest.leaf_values()}};
+            {"leaf_values", forest.leaf_values()},
+            {"covers", forest.covers()},
+            {"gains", forest.gains()}};
 }
 
 inline nlohmann::json forest_to_json(const oblivious_forest& forest) {
     return {{"conditions", detail::conditions_to_json(forest.conditions())},
             {"level_begin", forest.level_begin()},
             {"leaf_begin", forest.leaf_begin()},
-            {"leaf_values", forest.leaf_values()}};
+            {"leaf_values", forest.leaf_values()},
+            {"leaf_covers", forest.leaf_covers()},
+            {"level_gains", forest.level_gains()}};
 }
 
-/// Reads and checks a forest of the given type.
+/// Reads and checks a forest of the given type. Files of version 1 hold no growth statistics: their
+/// trees load as unrecorded (growth_statistics.hpp).
 template <class Forest>
 Forest forest_from_json(const nlohmann::json& object, index_t n_outputs, index_t n_numeric,
-                        const std::vector<std::int32_t>& category_counts) {
+                        const std::vector<std::int32_t>& category_counts, bool has_statistics) {
+    const auto statistics = [&](const char* name) {
+        return has_statistics ? detail::read_field<std::vector<float>>(object, name) : std::vector<float>{};
+    };
     auto conditions = detail::conditions_from_json(detail::field(object, "conditions"));
     auto leaf_values = detail::read_field<std::vector<float>>(object, "leaf_values");
     auto leaf_begin = detail::read_field<std::vector<index_t>>(object, "leaf_begin");
@@ -70,13 +78,15 @@ Forest forest_from_json(const nlohmann::json& object, index_t n_outputs, index_t
                                           "model file: node arrays have different lengths");
         std::vector<greedy_node> nodes(conditions.size());
         for (std::size_t k = 0; k < nodes.size(); ++k) nodes[k] = {conditions[k], left[k], leaf[k]};
-        return greedy_forest::from_arrays(
-            n_outputs, n_numeric, category_counts, std::move(nodes), std::move(leaf_values),
-            detail::read_field<std::vector<index_t>>(object, "node_begin"), std::move(leaf_begin));
+        return greedy_forest::from_arrays(n_outputs, n_numeric, category_counts, std::move(nodes),
+                                          std::move(leaf_values),
+                                          detail::read_field<std::vector<index_t>>(object, "node_begin"),
+                                          std::move(leaf_begin), statistics("covers"), statistics("gains"));
     } else {
         return oblivious_forest::from_arrays(
             n_outputs, n_numeric, category_counts, std::move(conditions), std::move(leaf_values),
-            detail::read_field<std::vector<index_t>>(object, "level_begin"), std::move(leaf_begin));
+            detail::read_field<std::vector<index_t>>(object, "level_begin"), std::move(leaf_begin),
+            statistics("leaf_covers"), statistics("level_gains"));
     }
 }
 

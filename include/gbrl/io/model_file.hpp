@@ -1,7 +1,7 @@
 #pragma once
 // Saving and loading ensembles as versioned JSON or CBOR (nlohmann's binary form of the same tree).
 //
-// A file is {"format": "gbrl-model", "version": 1, "checksum": "<hex>", "model": {...}}, where the
+// A file is {"format": "gbrl-model", "version": 2, "checksum": "<hex>", "model": {...}}, where the
 // checksum is FNV-1a 64 over the CBOR encoding of "model". Loading checks the format, the version,
 // the checksum, that the file's learner, criterion, generator and leaf rule are the ensemble type's,
 // and then every array of the forest; any failure is a model_file_error. docs/file-format.md lists
@@ -22,7 +22,10 @@
 
 namespace gbrl {
 
-inline constexpr int k_model_file_version = 1;
+/// Version 2 added the trees' growth statistics (covers and gains); version 1 files still load, their
+/// trees without statistics.
+inline constexpr int k_model_file_version = 2;
+inline constexpr int k_oldest_model_file_version = 1;
 inline constexpr const char* k_model_file_format = "gbrl-model";
 
 enum class file_format { json, cbor };
@@ -70,8 +73,9 @@ template <class Ensemble> Ensemble from_json_document(const nlohmann::json& docu
                                       "model file: not a gbrl model (format \"",
                                       read_field<std::string>(document, "format"), "\")");
     const int version = read_field<int>(document, "version");
-    detail::require<model_file_error>(version == k_model_file_version, "model file: version ", version,
-                                      " is not supported (this build reads version ", k_model_file_version, ")");
+    detail::require<model_file_error>(version >= k_oldest_model_file_version && version <= k_model_file_version,
+                                      "model file: version ", version, " is not supported (this build reads versions ",
+                                      k_oldest_model_file_version, " to ", k_model_file_version, ")");
     const nlohmann::json& body = detail::field(document, "model");
     detail::require<model_file_error>(read_field<std::string>(document, "checksum") == detail::checksum_of(body),
                                       "model file: checksum mismatch; the file is damaged");
@@ -101,8 +105,8 @@ template <class Ensemble> Ensemble from_json_document(const nlohmann::json& docu
                                           settings.n_categorical, " categorical features");
         std::vector<std::int32_t> counts;
         for (int c = 0; c < categories.n_features(); ++c) counts.push_back(categories.size(c));
-        auto forest = forest_from_json<typename Ensemble::forest_type>(detail::field(body, "forest"),
-                                                                       settings.n_outputs, settings.n_numeric, counts);
+        auto forest = forest_from_json<typename Ensemble::forest_type>(
+            detail::field(body, "forest"), settings.n_outputs, settings.n_numeric, counts, version >= 2);
         const output_vector bias_vector =
             Eigen::Map<const output_vector>(bias.data(), static_cast<index_t>(bias.size()));
         return Ensemble(settings, bias_vector, std::move(categories), std::move(forest));

@@ -36,6 +36,8 @@ template <split_criterion Criterion> struct greedy {
         };
         greedy_tree tree;
         tree.nodes.emplace_back();
+        tree.covers.push_back(static_cast<float>(binned.rows));
+        tree.gains.push_back(0.0f);
         std::vector<open_node> level;
         level.push_back({0, {0, binned.rows}, pooled_histogram(binned.total_bins(), n_outputs)});
         Backend::build_histogram(binned, input.split_gradients, partition.samples(level[0].range), *level[0].hist,
@@ -70,9 +72,13 @@ template <split_criterion Criterion> struct greedy {
                 inner.condition = condition_of(choice, binned);
                 inner.left = left_id;
                 tree.nodes.resize(tree.nodes.size() + 2);
+                tree.gains[static_cast<std::size_t>(node.id)] = recorded_gain(choice.gain);
 
                 open_node left{left_id, {node.range.begin, middle}, {}};
                 open_node right{left_id + 1, {middle, node.range.end}, {}};
+                tree.covers.push_back(static_cast<float>(left.range.size()));
+                tree.covers.push_back(static_cast<float>(right.range.size()));
+                tree.gains.resize(tree.gains.size() + 2, 0.0f);
                 if (depth + 1 == input.max_depth) { // the children will be leaves: no histograms
                     next.push_back(std::move(left));
                     next.push_back(std::move(right));

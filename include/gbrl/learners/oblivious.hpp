@@ -56,6 +56,7 @@ template <split_criterion Criterion> struct oblivious {
             const split_choice choice = best_level_split(binned, level_score, invalid, useful);
             if (!choice.found()) break;
             tree.levels.push_back(condition_of(choice, binned));
+            tree.level_gains.push_back(recorded_gain(choice.gain));
 
             const bool last_level = depth + 1 == input.max_depth;
             std::vector<level_node> next(level.size() * 2);
@@ -83,6 +84,7 @@ template <split_criterion Criterion> struct oblivious {
         }
 
         tree.leaf_values.resize(level.size() * static_cast<std::size_t>(n_outputs));
+        for (const level_node& leaf : level) tree.leaf_covers.push_back(static_cast<float>(leaf.range.size()));
         for (std::size_t k = 0; k < level.size(); ++k)
             Leaf::leaf_values(input.raw_gradients, partition.samples(level[k].range),
                               tree.leaf_values.data() + k * static_cast<std::size_t>(n_outputs));
