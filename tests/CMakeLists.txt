@@ -21,6 +21,8 @@ function(gbrl_add_reference_test name tag)
 endfunction()
 gbrl_add_reference_test(rl.envs.gymnasium_parity env_parity)      # GBRL_ENV_REFERENCE_DIR
 gbrl_add_reference_test(rl.envs.minigrid_parity minigrid_parity)  # GBRL_MINIGRID_REFERENCE_DIR
+# Graphviz's dot renders the drawings of gbrl/export/graphviz.hpp; skipped (77) where dot is missing.
+gbrl_add_reference_test(export.graphviz_render dot_render)
 # The inventory example of docs/environments.md runs end to end (PPO on mixed observations, checkpoint).
 if(TARGET train_inventory)
   add_test(NAME examples.train_inventory COMMAND train_inventory ${CMAKE_CURRENT_BINARY_DIR}/inventory_run)
