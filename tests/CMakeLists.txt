@@ -21,6 +21,10 @@ function(gbrl_add_reference_test name tag)
 endfunction()
 gbrl_add_reference_test(rl.envs.gymnasium_parity env_parity)      # GBRL_ENV_REFERENCE_DIR
 gbrl_add_reference_test(rl.envs.minigrid_parity minigrid_parity)  # GBRL_MINIGRID_REFERENCE_DIR
+# The C export compiled with the system C compiler ($CC, else cc, gcc or clang on PATH) and compared with
+# the library: hidden Catch cases in one CTest entry, skipped (77) where no C compiler is found.
+add_test(NAME export.c_compiled COMMAND gbrl_tests "[c_compiled]")
+set_tests_properties(export.c_compiled PROPERTIES SKIP_RETURN_CODE 77 LABELS export TIMEOUT 600)
 # Graphviz's dot renders the drawings of gbrl/export/graphviz.hpp; skipped (77) where dot is missing.
 gbrl_add_reference_test(export.graphviz_render dot_render)
 # The inventory example of docs/environments.md runs end to end (PPO on mixed observations, checkpoint).
