@@ -34,3 +34,8 @@ add_custom_target(run_example COMMAND gbrl_train --env CartPole-v1 --algo ppo --
                   COMMENT "Training PPO on CartPole-v1 (paper settings)")
 add_custom_target(run_supervised_example COMMAND supervised_regression ${CMAKE_BINARY_DIR}/example_out
                   DEPENDS supervised_regression USES_TERMINAL)
+
+# gbrl_explain: importances, SHAP pictures, tree drawings and the C export of a trained policy
+# (docs/explain.md).
+add_executable(gbrl_explain gbrl_explain/main.cpp)
+target_link_libraries(gbrl_explain PRIVATE gbrl::gbrl gbrl_warnings CLI11::CLI11)

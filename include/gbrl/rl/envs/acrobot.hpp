@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <string>
+#include <vector>
 #include <cstddef>
 #include <cstdint>
 #include <numbers>
@@ -55,6 +57,9 @@ class acrobot {
     /// Seeds the generator that reset() without a seed draws from (a default-made one has seed 0).
     explicit acrobot(std::uint64_t seed) : random_(seed) {}
 
+    /// Gymnasium's names of the observation columns and actions.
+    [[nodiscard]] static std::vector<std::string> observation_names() { return {"cos theta1", "sin theta1", "cos theta2", "sin theta2", "theta1 velocity", "theta2 velocity"}; }
+    [[nodiscard]] static std::vector<std::string> action_names() { return {"torque -1", "torque 0", "torque +1"}; }
     [[nodiscard]] static discrete_space action_space() { return {3}; }
     [[nodiscard]] static box_space observation_space() {
         const double v1 = static_cast<float>(k_max_velocity_1);

@@ -6,6 +6,8 @@
 
 #include <array>
 #include <cmath>
+#include <string>
+#include <vector>
 #include <cstdint>
 #include <limits>
 #include <numbers>
@@ -50,6 +52,9 @@ class cartpole {
     /// Seeds the generator that reset() without a seed draws from (a default-made one has seed 0).
     explicit cartpole(std::uint64_t seed) : random_(seed) {}
 
+    /// Gymnasium's names of the observation columns and actions.
+    [[nodiscard]] static std::vector<std::string> observation_names() { return {"cart position", "cart velocity", "pole angle", "pole angular velocity"}; }
+    [[nodiscard]] static std::vector<std::string> action_names() { return {"push left", "push right"}; }
     [[nodiscard]] static discrete_space action_space() { return {2}; }
     [[nodiscard]] static box_space observation_space() {
         constexpr double big = std::numeric_limits<float>::max();

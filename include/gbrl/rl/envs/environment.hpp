@@ -32,9 +32,11 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <span>
+#include <string>
 #include <string_view>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 namespace gbrl {
 
@@ -127,6 +129,40 @@ inline constexpr index_t observation_size = observation_traits<typename E::obser
 template <environment E>
 inline constexpr index_t categorical_size = observation_traits<typename E::observation_type>::k_codes +
                                             observation_traits<typename E::observation_type>::k_open;
+
+/// Optional: names of the numeric observation columns (observation_names(), one per column) and of
+/// the actions (action_names(): one per discrete action, or one per dimension of a box), which
+/// drawings and explanations show instead of x0 and action 0.
+template <class E>
+concept named_observations = requires(const E& env) {
+    { env.observation_names() } -> std::convertible_to<std::vector<std::string>>;
+};
+template <class E>
+concept named_actions = requires(const E& env) {
+    { env.action_names() } -> std::convertible_to<std::vector<std::string>>;
+};
+
+/// The numeric columns' names: the environment's own, else "x0", "x1", ...
+template <environment E> [[nodiscard]] std::vector<std::string> observation_names_of(const E& env) {
+    if constexpr (named_observations<E>) return env.observation_names();
+    std::vector<std::string> names;
+    for (index_t k = 0; k < observation_size<E>; ++k) names.push_back("x" + std::to_string(k));
+    return names;
+}
+
+/// The actions' names (discrete) or action dimensions' names (box): the environment's own, else
+/// "action 0", "action 1", ...
+template <environment E> [[nodiscard]] std::vector<std::string> action_names_of(const E& env) {
+    if constexpr (named_actions<E>) return env.action_names();
+    index_t n = 0;
+    if constexpr (has_discrete_actions<E>)
+        n = static_cast<index_t>(env.action_space().n);
+    else
+        n = static_cast<index_t>(env.action_space().size());
+    std::vector<std::string> names;
+    for (index_t k = 0; k < n; ++k) names.push_back("action " + std::to_string(k));
+    return names;
+}
 
 /// The categorical columns of an environment (none for numeric-only ones).
 template <environment E> [[nodiscard]] categorical_space categorical_space_of(const E& env) {

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <string>
+#include <vector>
 #include <cstdint>
 #include <string_view>
 
@@ -46,6 +48,9 @@ class mountain_car {
     /// Seeds the generator that reset() without a seed draws from (a default-made one has seed 0).
     explicit mountain_car(std::uint64_t seed) : random_(seed) {}
 
+    /// Gymnasium's names of the observation columns and actions.
+    [[nodiscard]] static std::vector<std::string> observation_names() { return {"position", "velocity"}; }
+    [[nodiscard]] static std::vector<std::string> action_names() { return {"accelerate left", "no acceleration", "accelerate right"}; }
     [[nodiscard]] static discrete_space action_space() { return {3}; }
     [[nodiscard]] static box_space observation_space() {
         const double low_x = static_cast<float>(k_min_position), high_x = static_cast<float>(k_max_position);

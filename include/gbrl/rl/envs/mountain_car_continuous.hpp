@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <string>
+#include <vector>
 #include <cstdint>
 #include <span>
 #include <string_view>
@@ -54,6 +56,9 @@ class mountain_car_continuous {
     /// Seeds the generator that reset() without a seed draws from (a default-made one has seed 0).
     explicit mountain_car_continuous(std::uint64_t seed) : random_(seed) {}
 
+    /// Gymnasium's names of the observation columns and actions.
+    [[nodiscard]] static std::vector<std::string> observation_names() { return {"position", "velocity"}; }
+    [[nodiscard]] static std::vector<std::string> action_names() { return {"force"}; }
     [[nodiscard]] static box_space action_space() { return {{k_min_action}, {k_max_action}, {1}}; }
     [[nodiscard]] static box_space observation_space() {
         const double low_x = static_cast<float>(k_min_position), high_x = static_cast<float>(k_max_position);

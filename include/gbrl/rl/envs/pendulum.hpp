@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <string>
+#include <vector>
 #include <cstdint>
 #include <numbers>
 #include <span>
@@ -47,6 +49,9 @@ class pendulum {
     /// Seeds the generator that reset() without a seed draws from (a default-made one has seed 0).
     explicit pendulum(std::uint64_t seed) : random_(seed) {}
 
+    /// Gymnasium's names of the observation columns and actions.
+    [[nodiscard]] static std::vector<std::string> observation_names() { return {"cos theta", "sin theta", "angular velocity"}; }
+    [[nodiscard]] static std::vector<std::string> action_names() { return {"torque"}; }
     [[nodiscard]] static box_space action_space() { return {{-k_max_torque}, {k_max_torque}, {1}}; }
     [[nodiscard]] static box_space observation_space() { return {{-1, -1, -k_max_speed}, {1, 1, k_max_speed}, {3}}; }
 

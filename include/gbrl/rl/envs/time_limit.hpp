@@ -55,6 +55,13 @@ template <environment Env> class time_limit : public detail::state_type_alias<En
         return env_.categorical_space();
     }
 
+    [[nodiscard]] std::vector<std::string> observation_names() const requires named_observations<Env> {
+        return env_.observation_names();
+    }
+    [[nodiscard]] std::vector<std::string> action_names() const requires named_actions<Env> {
+        return env_.action_names();
+    }
+
     observation_type reset(std::uint64_t seed) { return started(env_.reset(seed)); }
     observation_type reset() { return started(env_.reset()); }
 

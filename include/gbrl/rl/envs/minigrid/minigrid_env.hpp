@@ -30,6 +30,7 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 #include <string_view>
 
 namespace gbrl {
@@ -71,6 +72,10 @@ class minigrid_env {
     [[nodiscard]] const minigrid::task_spec& task() const { return *task_; }
 
     [[nodiscard]] static discrete_space action_space() { return {k_n_actions}; }
+    /// Minigrid's action names.
+    [[nodiscard]] static std::vector<std::string> action_names() {
+        return {"left", "right", "forward", "pickup", "drop", "toggle", "done"};
+    }
     [[nodiscard]] static box_space observation_space() { return {{}, {}, {0}}; }
     /// The 51 closed columns and their vocabularies, shared by every environment of the task's family.
     [[nodiscard]] const gbrl::categorical_space& categorical_space() const {
