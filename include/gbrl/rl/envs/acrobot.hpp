@@ -7,12 +7,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <string>
-#include <vector>
 #include <cstddef>
 #include <cstdint>
 #include <numbers>
+#include <string>
 #include <string_view>
+#include <vector>
 
 namespace gbrl {
 
@@ -58,7 +58,9 @@ class acrobot {
     explicit acrobot(std::uint64_t seed) : random_(seed) {}
 
     /// Gymnasium's names of the observation columns and actions.
-    [[nodiscard]] static std::vector<std::string> observation_names() { return {"cos theta1", "sin theta1", "cos theta2", "sin theta2", "theta1 velocity", "theta2 velocity"}; }
+    [[nodiscard]] static std::vector<std::string> observation_names() {
+        return {"cos theta1", "sin theta1", "cos theta2", "sin theta2", "theta1 velocity", "theta2 velocity"};
+    }
     [[nodiscard]] static std::vector<std::string> action_names() { return {"torque -1", "torque 0", "torque +1"}; }
     [[nodiscard]] static discrete_space action_space() { return {3}; }
     [[nodiscard]] static box_space observation_space() {

@@ -6,12 +6,12 @@
 
 #include <array>
 #include <cmath>
-#include <string>
-#include <vector>
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <string>
 #include <string_view>
+#include <vector>
 
 namespace gbrl {
 
@@ -53,7 +53,9 @@ class cartpole {
     explicit cartpole(std::uint64_t seed) : random_(seed) {}
 
     /// Gymnasium's names of the observation columns and actions.
-    [[nodiscard]] static std::vector<std::string> observation_names() { return {"cart position", "cart velocity", "pole angle", "pole angular velocity"}; }
+    [[nodiscard]] static std::vector<std::string> observation_names() {
+        return {"cart position", "cart velocity", "pole angle", "pole angular velocity"};
+    }
     [[nodiscard]] static std::vector<std::string> action_names() { return {"push left", "push right"}; }
     [[nodiscard]] static discrete_space action_space() { return {2}; }
     [[nodiscard]] static box_space observation_space() {

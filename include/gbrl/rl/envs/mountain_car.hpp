@@ -7,10 +7,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <string>
-#include <vector>
 #include <cstdint>
+#include <string>
 #include <string_view>
+#include <vector>
 
 namespace gbrl {
 
@@ -50,7 +50,9 @@ class mountain_car {
 
     /// Gymnasium's names of the observation columns and actions.
     [[nodiscard]] static std::vector<std::string> observation_names() { return {"position", "velocity"}; }
-    [[nodiscard]] static std::vector<std::string> action_names() { return {"accelerate left", "no acceleration", "accelerate right"}; }
+    [[nodiscard]] static std::vector<std::string> action_names() {
+        return {"accelerate left", "no acceleration", "accelerate right"};
+    }
     [[nodiscard]] static discrete_space action_space() { return {3}; }
     [[nodiscard]] static box_space observation_space() {
         const double low_x = static_cast<float>(k_min_position), high_x = static_cast<float>(k_max_position);

@@ -7,12 +7,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <string>
-#include <vector>
 #include <cstdint>
 #include <numbers>
 #include <span>
+#include <string>
 #include <string_view>
+#include <vector>
 
 namespace gbrl {
 
@@ -50,7 +50,9 @@ class pendulum {
     explicit pendulum(std::uint64_t seed) : random_(seed) {}
 
     /// Gymnasium's names of the observation columns and actions.
-    [[nodiscard]] static std::vector<std::string> observation_names() { return {"cos theta", "sin theta", "angular velocity"}; }
+    [[nodiscard]] static std::vector<std::string> observation_names() {
+        return {"cos theta", "sin theta", "angular velocity"};
+    }
     [[nodiscard]] static std::vector<std::string> action_names() { return {"torque"}; }
     [[nodiscard]] static box_space action_space() { return {{-k_max_torque}, {k_max_torque}, {1}}; }
     [[nodiscard]] static box_space observation_space() { return {{-1, -1, -k_max_speed}, {1, 1, k_max_speed}, {3}}; }
