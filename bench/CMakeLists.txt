@@ -35,3 +35,9 @@ if(TARGET gbrl::cuda)
   set_target_properties(gbrl_bench_atomics PROPERTIES CUDA_STANDARD 17 CUDA_STANDARD_REQUIRED ON)
   target_link_libraries(gbrl_bench_atomics PRIVATE CUDA::cudart)
 endif()
+
+# The standalone C export of a CartPole policy against the library's predict (docs/export.md). It
+# compiles the export with the system C compiler at run time (--cc), so CMake needs no C language.
+add_executable(gbrl_bench_c_export c_export_bench.cpp)
+target_link_libraries(gbrl_bench_c_export PRIVATE gbrl::gbrl gbrl_warnings CLI11::CLI11 ${CMAKE_DL_LIBS})
+target_compile_definitions(gbrl_bench_c_export PRIVATE GBRL_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

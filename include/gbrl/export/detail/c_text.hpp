@@ -62,9 +62,12 @@ inline std::string c_escaped(std::string_view bytes) {
 /// Text that is safe inside a /* */ comment: escaped as a string would be, and with every "*/"
 /// broken up.
 inline std::string c_comment_text(std::string_view text) {
-    std::string out = c_escaped(text);
-    for (std::size_t at = out.find("*/"); at != std::string::npos; at = out.find("*/", at + 3))
-        out.insert(at + 1, "\\");
+    const std::string escaped = c_escaped(text);
+    std::string out;
+    for (std::size_t k = 0; k < escaped.size(); ++k) {
+        out += escaped[k];
+        if (escaped[k] == '*' && k + 1 < escaped.size() && escaped[k + 1] == '/') out += '\\';
+    }
     return out;
 }
 
