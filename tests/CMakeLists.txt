@@ -35,6 +35,7 @@ if(TARGET train_inventory)
 endif()
 add_subdirectory(cmake)
 add_subdirectory(gbrl_train)
+add_subdirectory(gbrl_explain)
 
 # --- CUDA (issue 5) ----------------------------------------------------------------------------------
 # The cuda backend without gbrl::cuda linked fails to build, saying what to link (needs no CUDA).

@@ -83,15 +83,20 @@ int explain_with(const model_source& source, int episodes, gbrl::index_t samples
                  gbrl_explain::explain_options options) {
     const Ensemble model = gbrl::load<Ensemble>(source.model_file);
     return gbrl::visit_registered_environment(source.env, [&]<class Env>(const Env& prototype) -> int {
-        const gbrl_explain::rollout_data data = gbrl_explain::roll_out(prototype, model, episodes, samples, seed);
-        std::vector<std::string> outputs = data.action_names;
-        if (!data.discrete)
+        std::vector<std::string> outputs = gbrl::action_names_of(prototype);
+        if constexpr (!gbrl::has_discrete_actions<Env>)
             for (auto& name : outputs) name += " (mean)";
         if (source.shared) outputs.push_back("value");
         gbrl::detail::require(static_cast<gbrl::index_t>(outputs.size()) == model.n_outputs(),
                               source.model_file.string(), " has ", model.n_outputs(), " outputs, but ", source.env,
                               " with a ", source.shared ? "shared" : "separate", " actor-critic needs ",
                               outputs.size());
+        gbrl::detail::require(model.settings().n_numeric == gbrl::observation_size<Env> &&
+                                  model.settings().n_categorical == gbrl::categorical_size<Env>,
+                              source.model_file.string(), " takes ", model.settings().n_numeric, " numeric and ",
+                              model.settings().n_categorical, " categorical columns, but ", source.env, " has ",
+                              gbrl::observation_size<Env>, " and ", gbrl::categorical_size<Env>);
+        const gbrl_explain::rollout_data data = gbrl_explain::roll_out(prototype, model, episodes, samples, seed);
         options.description["env"] = source.env;
         options.description["model_file"] = source.model_file.string();
         options.description["learner"] = source.learner;

@@ -136,6 +136,10 @@ TEMPLATE_LIST_TEST_CASE("drawings refuse wrong names, precisions and tree ranges
     options.output_names.clear();
     options.precision = 0;
     CHECK_THROWS_WITH(gbrl::tree_to_dot(model, 0, options), Contains("precision"));
+    options.precision = 4;
+    options.summary_min_edge_fraction = -0.5;
+    CHECK_THROWS_WITH(gbrl::ensemble_summary_to_dot(model, {0, 1}, options), Contains("summary_min_edge_fraction"));
+    options.summary_min_edge_fraction = 0.01;
     CHECK_THROWS_WITH(gbrl::tree_to_dot(model, 2), Contains("tree range [2, 3)"));
     CHECK_THROWS_AS(gbrl::trees_to_dot(model, {1, 1}), gbrl::value_error);
     CHECK_THROWS_AS(gbrl::ensemble_summary_to_dot(model, {-1, 1}), gbrl::value_error);

@@ -32,6 +32,9 @@ struct dot_options {
     int precision = 4;           ///< significant digits of thresholds, leaf values, gains
     bool show_statistics = true; ///< covers and gains, where the tree recorded them
     int max_oblivious_depth = 8; ///< deeper oblivious trees are drawn as their level list only
+    /// The summary leaves out feature-to-feature edges seen less often than this fraction of the most
+    /// frequent one (with 50 features, thousands of rare pairs would hide the structure); 0 keeps all.
+    double summary_min_edge_fraction = 0.01;
 };
 
 namespace detail {
@@ -76,6 +79,9 @@ class dot_labels {
             "dot_options: ", options.output_names.size(), " output names for ", n_outputs_, " outputs");
         require<value_error>(options.precision >= 1 && options.precision <= 17, "dot_options: precision ",
                              options.precision, " is not in [1, 17]");
+        require<value_error>(options.summary_min_edge_fraction >= 0 && options.summary_min_edge_fraction <= 1,
+                             "dot_options: summary_min_edge_fraction ", options.summary_min_edge_fraction,
+                             " is not in [0, 1]");
     }
 
     [[nodiscard]] std::string feature(index_t f) const {
@@ -224,7 +230,8 @@ std::string tree_to_dot(const Ensemble& model, index_t tree, const dot_options& 
 /// A summary of trees [range.first, range.last): one node per feature split on (its split count and,
 /// where recorded, total gain), an edge from "root" to each feature a tree's first split tests, and
 /// an edge from feature a to feature b for every split on b directly below a split on a (greedy:
-/// child node; oblivious: next level), labelled with its count and drawn thicker the more often.
+/// child node; oblivious: next level), labelled with its count and drawn thicker the more often
+/// (pairs rarer than options.summary_min_edge_fraction of the most frequent one are counted in a note).
 template <class Ensemble>
 std::string ensemble_summary_to_dot(const Ensemble& model, tree_range range, const dot_options& options = {}) {
     detail::check_tree_range(model, range);
@@ -269,11 +276,18 @@ std::string ensemble_summary_to_dot(const Ensemble& model, tree_range range, con
         if (all_recorded && options.show_statistics) label += "\ngain " + labels.number(stats.second);
         detail::dot_node(out, detail::concat("f", f), label, false);
     }
+    index_t left_out = 0;
     for (const auto& [edge, count] : edges) {
+        if (edge.first >= 0 &&
+            static_cast<double>(count) < options.summary_min_edge_fraction * static_cast<double>(most)) {
+            ++left_out;
+            continue;
+        }
         out << "  " << (edge.first < 0 ? std::string("root") : detail::concat("f", edge.first)) << " -> "
             << detail::concat("f", edge.second) << " [label=\"" << count << "\", penwidth="
             << detail::dot_number(0.5 + 4.5 * static_cast<double>(count) / static_cast<double>(most), 3) << "];\n";
     }
+    if (left_out > 0) out << "  note [shape=plaintext, label=\"" << left_out << " rarer feature pairs not drawn\"];\n";
     out << "}\n";
     return out.str();
 }
