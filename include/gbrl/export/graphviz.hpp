@@ -59,7 +59,7 @@ inline std::string dot_number(double value, int precision) {
     std::ostringstream out;
     out.imbue(std::locale::classic());
     out.precision(precision);
-    out << value;
+    out << (value == 0 ? 0.0 : value); // no "-0" for a negative zero
     return out.str();
 }
 
