@@ -5,23 +5,28 @@
 // grown. Lundberg, Erion and Lee 2018, "Consistent individualized feature attribution for tree
 // ensembles", Algorithm 2: one walk of each tree per sample, O(leaves x depth^2), carrying the
 // unique path of detail/shap_path.hpp; every output is computed in the same walk, since the path's
-// weights do not depend on the output.
+// weights do not depend on the output. Eight samples walk a tree together (the walk's shape does
+// not depend on the sample; see shap_path.hpp), in AVX-512 registers where the processor has them.
 //
 // Covers of zero. A node whose children both have cover 0 (an oblivious tree's node that no training
-// row reached) weighs each child 1/2, so v(S) stays an average of leaf values. A branch that the walk
-// would enter with zero fraction 0 and one fraction 0 (a cold child of cover 0) contributes exactly 0
-// to every feature and is skipped, which is also what keeps UNWIND's divisions away from zero. The
-// expected value uses the same fractions, so local accuracy holds in every case.
+// row reached) weighs each child 1/2, so v(S) stays an average of leaf values. A child entered with
+// zero fraction 0 by a sample whose one fraction is 0 (a cold child of cover 0) contributes exactly
+// 0 to every feature of that sample: the walk leaves it out where that holds for all the samples
+// walking together, and otherwise carries zero weights for those samples, which UNWIND keeps at 0
+// instead of dividing by the zero fraction. No NaN arises. The expected value uses the same
+// fractions, so local accuracy holds in every case.
 
 #include "gbrl/boosting/ensemble.hpp"
 #include "gbrl/core/error.hpp"
 #include "gbrl/data/feature_view.hpp"
 #include "gbrl/data/string_matrix.hpp"
 #include "gbrl/explain/detail/shap_batch.hpp"
+#include "gbrl/explain/detail/shap_isa.hpp"
 #include "gbrl/explain/detail/shap_path.hpp"
 #include "gbrl/explain/detail/shap_trees.hpp"
 #include "gbrl/explain/shap_values.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -37,7 +42,8 @@ class missing_covers_error : public value_error {
 namespace detail {
 
 /// The fractions of a node's training rows that went left and right; 1/2 each where none reached it.
-template <class Tree> std::pair<double, double> child_fractions(const Tree& tree, typename Tree::node_id node) {
+template <class Tree>
+GBRL_SHAP_INLINE std::pair<double, double> child_fractions(const Tree& tree, typename Tree::node_id node) {
     const double left = tree.cover(tree.child(node, false));
     const double right = tree.cover(tree.child(node, true));
     const double total = left + right;
@@ -60,44 +66,66 @@ void add_tree_expectation(const Tree& tree, typename Tree::node_id node, double 
     if (right > 0) add_tree_expectation(tree, tree.child(node, true), weight * right, n_outputs, sums);
 }
 
-/// Algorithm 2's RECURSE for one sample and one tree, adding into phi (n_features x n_outputs).
+/// A child of a node waiting to be entered: the node, where its path lies (length positions, its
+/// parent's), and the fractions that extend the path by the parent's split feature.
+template <class NodeId> struct pending_child {
+    NodeId node;
+    path_position* path;
+    int length;
+    std::int32_t feature;
+    double zero;
+    lane_doubles one;
+};
+
+/// Algorithm 2's RECURSE for up to k_shap_lanes samples and one tree, adding into phi, lane-major:
+/// (feature * n_outputs + output) * k_shap_lanes + lane, so that adding a leaf's value to every lane
+/// is one vector operation. Lanes past the batch repeat its last sample and are discarded later.
+/// The recursion is a loop over a stack of pending children, so that the whole walk inlines into the
+/// instruction-set variants of walk_block below.
 template <class Tree> class path_dependent_walk {
   public:
     using node_id = typename Tree::node_id;
 
-    /// paths holds (max_depth + 2)^2 elements: each level of the recursion its own copy of the path.
-    path_dependent_walk(const Tree& tree, const float* numeric_row, const std::int32_t* code_row,
-                        std::int32_t n_numeric, index_t n_outputs, int max_depth, path_element* paths, double* phi)
-        : tree_(tree), numeric_row_(numeric_row), code_row_(code_row), n_numeric_(n_numeric), n_outputs_(n_outputs),
-          stride_(max_depth + 2), paths_(paths), phi_(phi) {}
+    /// paths holds (max_depth + 2)^2 positions: a copy of the path for each level that needs one;
+    /// pending holds max_depth + 2 entries.
+    GBRL_SHAP_INLINE path_dependent_walk(const Tree& tree, const float* const* numeric_rows,
+                                         const std::int32_t* const* code_rows, std::int32_t n_numeric,
+                                         index_t n_outputs, int max_depth, path_position* paths,
+                                         pending_child<node_id>* pending, double* phi)
+        : tree_(tree), numeric_rows_(numeric_rows), code_rows_(code_rows), n_numeric_(n_numeric), n_outputs_(n_outputs),
+          stride_(max_depth + 2), paths_(paths), pending_(pending), phi_(phi) {}
 
-    void run() { recurse(tree_.root(), paths_, 0, 1.0, 1.0, -1); }
+    GBRL_SHAP_INLINE void run() {
+        int n_pending = 1;
+        pending_child<node_id>& root = pending_[0];
+        root.node = tree_.root();
+        root.path = paths_;
+        root.length = 0;
+        root.feature = -1;
+        root.zero = 1;
+        set_lanes(root.one, 1.0);
+        while (n_pending > 0) {
+            const pending_child<node_id>& child = pending_[--n_pending];
+            path_position* path = child.path;
+            extend_path(path, child.length, child.zero, child.one, child.feature);
+            const int length = child.length + 1;
+            if (tree_.is_leaf(child.node))
+                add_leaf(tree_.values(child.node), path, length);
+            else
+                n_pending = split(child.node, path, length, n_pending);
+        }
+    }
 
   private:
-    /// Enters node with the path of its parent (parent_length elements at parent), extended here by
-    /// the feature of the parent's split with the fractions given.
-    void recurse(node_id node, path_element* parent, int parent_length, double zero, double one, std::int32_t feature) {
-        path_element* path = parent + stride_;
-        for (int k = 0; k < parent_length; ++k) path[k] = parent[k];
-        extend_path(path, parent_length, zero, one, feature);
-        int length = parent_length + 1;
-
-        if (tree_.is_leaf(node)) {
-            const float* values = tree_.values(node);
-            for (int i = 1; i < length; ++i) {
-                const double scale = unwound_sum(path, length, i) * (path[i].one - path[i].zero);
-                double* out = phi_ + static_cast<index_t>(path[i].feature) * n_outputs_;
-                for (index_t d = 0; d < n_outputs_; ++d) out[d] += scale * values[d];
-            }
-            return;
-        }
-
+    /// At an inner node whose path is extended: pushes the children to enter (none of whom adds
+    /// anything is left out) and returns the new stack size.
+    GBRL_SHAP_INLINE int split(node_id node, path_position* path, int length, int n_pending) {
         const split_condition& condition = tree_.condition(node);
-        const bool right = condition.goes_right(numeric_row_, code_row_, n_numeric_);
         // A feature split on again above: its earlier splits' fractions carry into this one's, and
         // it leaves the path so that it appears once (the paper's FINDFIRST and UNWIND).
         double incoming_zero = 1;
-        double incoming_one = 1;
+        lane_doubles incoming_one;
+        set_lanes(incoming_one, 1.0);
         for (int k = 1; k < length; ++k)
             if (path[k].feature == condition.feature) {
                 incoming_zero = path[k].zero;
@@ -107,22 +135,132 @@ template <class Tree> class path_dependent_walk {
                 break;
             }
         const auto [left_fraction, right_fraction] = child_fractions(tree_, node);
-        const double hot_zero = incoming_zero * (right ? right_fraction : left_fraction);
-        const double cold_zero = incoming_zero * (right ? left_fraction : right_fraction);
-        if (hot_zero != 0 || incoming_one != 0)
-            recurse(tree_.child(node, right), path, length, hot_zero, incoming_one, condition.feature);
-        if (cold_zero != 0) recurse(tree_.child(node, !right), path, length, cold_zero, 0.0, condition.feature);
+        pending_child<node_id>& right = pending_[n_pending];
+        pending_child<node_id>& left = pending_[n_pending + 1];
+        bool any_left = false;
+        bool any_right = false;
+        lane_doubles goes_right{};
+        for (int s = 0; s < k_shap_lanes; ++s)
+            goes_right[s] = condition.goes_right(numeric_rows_[s], code_rows_[s], n_numeric_) ? 1.0 : 0.0;
+        const lane_doubles none{};
+        select_nonzero(left.one, goes_right, none, incoming_one);
+        select_nonzero(right.one, goes_right, incoming_one, none);
+        for (int s = 0; s < k_shap_lanes; ++s) {
+            any_left = any_left || left.one[s] != 0;
+            any_right = any_right || right.one[s] != 0;
+        }
+        left.zero = incoming_zero * left_fraction;
+        right.zero = incoming_zero * right_fraction;
+        // A child entered with zero fraction 0 by a lane whose one fraction is 0 adds nothing to that
+        // lane; where that holds for every lane the child is left out.
+        const bool enter_left = left.zero != 0 || any_left;
+        const bool enter_right = right.zero != 0 || any_right;
+        left.node = tree_.child(node, false);
+        right.node = tree_.child(node, true);
+        left.feature = right.feature = condition.feature;
+        left.length = right.length = length;
+        // The right child, entered last, takes this node's path; the left one (its whole subtree is
+        // walked first) works on a copy one level up.
+        right.path = path;
+        if (!enter_right) {
+            if (!enter_left) return n_pending;
+            left.path = path;
+            pending_[n_pending] = left;
+            return n_pending + 1;
+        }
+        if (!enter_left) return n_pending + 1;
+        left.path = path + stride_;
+        for (int k = 0; k < length; ++k) left.path[k] = path[k];
+        return n_pending + 2;
+    }
+
+    /// The leaf's value times each path feature's weight, into the lanes' phi.
+    GBRL_SHAP_INLINE void add_leaf(const float* values, const path_position* path, int length) {
+        lane_doubles not_followed;
+        lane_doubles followed;
+        lane_doubles scale;
+        unwound_weight_not_followed(path, length, not_followed);
+        for (int i = 1; i < length; ++i) {
+            unwound_weight_followed(path, length, i, followed);
+            select_nonzero(scale, path[i].one, followed, not_followed);
+            auto* out = reinterpret_cast<lane_doubles*>(phi_) + static_cast<index_t>(path[i].feature) * n_outputs_;
+            for (index_t d = 0; d < n_outputs_; ++d) out[d] += scale * static_cast<double>(values[d]);
+        }
     }
 
     const Tree& tree_;
-    const float* numeric_row_;
-    const std::int32_t* code_row_;
+    const float* const* numeric_rows_;
+    const std::int32_t* const* code_rows_;
     std::int32_t n_numeric_;
     index_t n_outputs_;
     int stride_;
-    path_element* paths_;
+    path_position* paths_;
+    pending_child<node_id>* pending_;
     double* phi_;
 };
+
+/// Rows [first, last) of features through trees [first_tree, last_tree), into sums in shap_values'
+/// layout (rows x n_features x n_outputs), lanes of k_shap_lanes rows at a time.
+template <class Forest>
+GBRL_SHAP_INLINE void path_dependent_block(const Forest& forest, const feature_view& features, index_t first_tree,
+                                           index_t last_tree, int max_depth, index_t first, index_t last,
+                                           double* sums) {
+    using tree_type = shap_tree_t<Forest>;
+    using node_id = typename tree_type::node_id;
+    const index_t n_outputs = forest.n_outputs();
+    const index_t per_row = features.n_features() * n_outputs;
+    const index_t groups = (last - first + k_shap_lanes - 1) / k_shap_lanes;
+    std::vector<path_position> paths(static_cast<std::size_t>((max_depth + 2) * (max_depth + 2)));
+    std::vector<pending_child<node_id>> pending(static_cast<std::size_t>(max_depth + 2));
+    std::vector<double> lanes(static_cast<std::size_t>(groups * per_row * k_shap_lanes), 0.0);
+    std::vector<const float*> numeric_rows(static_cast<std::size_t>(groups * k_shap_lanes));
+    std::vector<const std::int32_t*> code_rows(numeric_rows.size());
+    for (index_t k = 0; k < groups * k_shap_lanes; ++k) {
+        const index_t row = std::min(first + k, last - 1);
+        numeric_rows[static_cast<std::size_t>(k)] = features.numeric_row(row);
+        code_rows[static_cast<std::size_t>(k)] = features.code_row(row);
+    }
+    std::vector<double> covers;
+    const auto n_numeric = static_cast<std::int32_t>(features.n_numeric());
+    for (index_t t = first_tree; t < last_tree; ++t) {
+        const tree_type tree(forest, t, covers);
+        for (index_t g = 0; g < groups; ++g)
+            path_dependent_walk<tree_type>(tree, numeric_rows.data() + g * k_shap_lanes,
+                                           code_rows.data() + g * k_shap_lanes, n_numeric, n_outputs, max_depth,
+                                           paths.data(), pending.data(), lanes.data() + g * per_row * k_shap_lanes)
+                .run();
+    }
+    for (index_t i = first; i < last; ++i) {
+        const index_t g = (i - first) / k_shap_lanes;
+        const index_t lane = (i - first) % k_shap_lanes;
+        for (index_t k = 0; k < per_row; ++k)
+            sums[(i - first) * per_row + k] = lanes[static_cast<std::size_t>((g * per_row + k) * k_shap_lanes + lane)];
+    }
+}
+
+/// path_dependent_block compiled for AVX-512, where the compiler can target it: a lane vector of
+/// k_shap_lanes doubles is then one register.
+#if GBRL_SHAP_HAS_TARGETS
+template <class Forest>
+GBRL_SHAP_TARGET_AVX512 void path_dependent_block_avx512(const Forest& forest, const feature_view& features,
+                                                         index_t first_tree, index_t last_tree, int max_depth,
+                                                         index_t first, index_t last, double* sums) {
+    path_dependent_block(forest, features, first_tree, last_tree, max_depth, first, last, sums);
+}
+#endif
+
+/// path_dependent_block in the widest variant the processor runs.
+template <class Forest>
+void path_dependent_block_dispatch(shap_isa isa, const Forest& forest, const feature_view& features, index_t first_tree,
+                                   index_t last_tree, int max_depth, index_t first, index_t last, double* sums) {
+#if GBRL_SHAP_HAS_TARGETS
+    if (isa == shap_isa::avx512)
+        return path_dependent_block_avx512(forest, features, first_tree, last_tree, max_depth, first, last, sums);
+#else
+    (void)isa;
+#endif
+    path_dependent_block(forest, features, first_tree, last_tree, max_depth, first, last, sums);
+}
 
 } // namespace detail
 
@@ -154,23 +292,13 @@ shap_values path_dependent_shap(const Forest& forest, const output_vector& bias,
         out.expected_value()[d] = static_cast<float>(bias[d] + expected[static_cast<std::size_t>(d)]);
 
     const int max_depth = detail::max_depth(forest, range.first, range.last);
-    const index_t per_row = features.n_features() * n_outputs;
     const index_t leaves = index_t{1} << max_depth;
-    const auto n_numeric = static_cast<std::int32_t>(features.n_numeric());
-    detail::shap_in_blocks(
-        out, n_threads, (range.last - range.first) * leaves * (max_depth + 1) * (max_depth + 1),
-        [&](index_t first, index_t last, double* sums) {
-            std::vector<detail::path_element> paths(static_cast<std::size_t>((max_depth + 2) * (max_depth + 3)));
-            std::vector<double> covers;
-            for (index_t t = range.first; t < range.last; ++t) {
-                const tree_type tree(forest, t, covers);
-                for (index_t i = first; i < last; ++i)
-                    detail::path_dependent_walk<tree_type>(tree, features.numeric_row(i), features.code_row(i),
-                                                           n_numeric, n_outputs, max_depth, paths.data(),
-                                                           sums + (i - first) * per_row)
-                        .run();
-            }
-        });
+    const detail::shap_isa isa = detail::shap_isa_available();
+    detail::shap_in_blocks(out, n_threads, (range.last - range.first) * leaves * (max_depth + 1) * (max_depth + 1),
+                           [&](index_t first, index_t last, double* sums) {
+                               detail::path_dependent_block_dispatch(isa, forest, features, range.first, range.last,
+                                                                     max_depth, first, last, sums);
+                           });
     return out;
 }
 
