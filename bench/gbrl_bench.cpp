@@ -11,9 +11,11 @@
 //   ppo/           PPO on CartPole-v1 for 1M steps, a child process each  (cases_ppo.hpp)
 //   limits/        read bandwidth, root-histogram update rate             (cases_limits.hpp)
 //   categorical/   MiniGrid-shaped categorical fit, cache and predict     (cases_categorical.hpp)
+//   shap/          path-dependent and interventional TreeSHAP             (cases_explain.hpp)
 
 #include "cases_cache.hpp"
 #include "cases_categorical.hpp"
+#include "cases_explain.hpp"
 #include "cases_fit.hpp"
 #include "cases_limits.hpp"
 #include "cases_ppo.hpp"
@@ -97,6 +99,13 @@ nlohmann::json case_descriptions() {
          "random depth-4 trees (categorical: code == category; numeric: x > threshold), 16 and 4096 rows; "
          "predict_scalar: detail::predict_scalar on the same forests. Categorical figures carry their ratio to the "
          "numeric counterpart timed round-robin with them."},
+        {"shap",
+         "gbrl (issue 17): path_dependent: gbrl::path_dependent_shap(model, X, {0, K}) of N rows of 4 standard normal "
+         "features through K depth-4 trees (cosine criterion, grown by steps on 256 rows with 32 bins), every output; "
+         "interventional: gbrl::interventional_shap(model, X, background, {0, K}) against B background rows. Each is "
+         "timed round-robin with model.predict(X, {0, K}) (predict_timing). bound_units: Algorithm 2's K x N x L x "
+         "D^2 (L = 16 leaves, D = 4), or K x N x B x L for interventional SHAP; ns_per_bound_unit = median / "
+         "bound_units."},
     };
 }
 
@@ -194,6 +203,7 @@ int run(int argc, char** argv) {
     gbrl::bench::run_ppo_cases(s);
     gbrl::bench::run_limit_cases(s);
     gbrl::bench::run_categorical_cases(s);
+    gbrl::bench::run_explain_cases(s);
     if (!options.list_only) {
         s.finish();
         std::printf("wrote %s\n", options.out.string().c_str());
