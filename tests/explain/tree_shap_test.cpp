@@ -412,3 +412,35 @@ TEST_CASE("SHAP values are the same bit for bit with one thread and two", "[expl
     check_local_accuracy(one, x, a, {0, one.n_trees()});
     check_local_accuracy(one, x, c, {0, one.n_trees()});
 }
+
+TEST_CASE("SHAP of categorical strings equals SHAP of their codes, unknown strings included",
+          "[explain][shap][categorical]") {
+    gbrl::rng random(23);
+    const observations train = random_observations(random, 200, 2, 2);
+    const auto model = fitted_model<greedy_model>(random, train, 2, 6, 3);
+    const observations x = random_observations(random, 9, 2, 2);
+    gbrl::string_matrix strings(x.codes.rows(), x.codes.cols());
+    for (index_t i = 0; i < x.codes.rows(); ++i)
+        for (index_t c = 0; c < x.codes.cols(); ++c)
+            strings(i, c) = x.codes(i, c) == gbrl::k_unseen_category ? std::string("never seen")
+                                                                     : gbrl_test::label("v", x.codes(i, c));
+    const gbrl::tree_range range{1, 5};
+    const auto from_codes = gbrl::path_dependent_shap(model, x.numeric, x.codes, range);
+    const auto from_strings = gbrl::path_dependent_shap(model, x.numeric, strings, range);
+    REQUIRE(std::equal(from_codes.data().begin(), from_codes.data().end(), from_strings.data().begin(),
+                       from_strings.data().end()));
+    const auto against_codes = gbrl::interventional_shap(model, x.numeric, x.codes, train.numeric.topRows(5),
+                                                         train.codes.topRows(5).cwiseMax(0), range);
+    gbrl::string_matrix background(5, 2);
+    for (index_t i = 0; i < 5; ++i)
+        for (index_t c = 0; c < 2; ++c) background(i, c) = gbrl_test::label("v", std::max(0, train.codes(i, c)));
+    const auto against_strings =
+        gbrl::interventional_shap(model, x.numeric, strings, train.numeric.topRows(5), background, range);
+    REQUIRE(std::equal(against_codes.data().begin(), against_codes.data().end(), against_strings.data().begin(),
+                       against_strings.data().end()));
+    // Categorical columns carry attributions: the gradients depend on categorical features 0 and 1.
+    double categorical = 0;
+    for (index_t i = 0; i < x.codes.rows(); ++i)
+        categorical += std::abs(from_codes(i, 2, 0)) + std::abs(from_codes(i, 3, 0));
+    CHECK(categorical > 0);
+}
