@@ -27,7 +27,8 @@ namespace gbrl::detail {
 /// Samples that walk a tree together.
 inline constexpr int k_shap_lanes = 8;
 
-#if defined(__GNUC__)
+// Defining GBRL_SHAP_PLAIN_LANES before including gbrl takes the plain-array lanes, to test them.
+#if defined(__GNUC__) && !defined(GBRL_SHAP_PLAIN_LANES)
 /// One double per lane, as one vector: GCC and Clang compile its arithmetic to the widest registers
 /// the function's instruction set has (four SSE2 operations, or one AVX-512 operation), where loops
 /// over lanes were left scalar. Aligned like a double, so that path positions stay small.
