@@ -11,6 +11,18 @@
 
 namespace gbrl {
 
+/// Most outputs (D) an ensemble may have. Each leaf stores D floats and each sample D gradients; the
+/// bound keeps a model file's n_outputs from asking for gigabytes before anything else is read.
+inline constexpr int k_max_outputs = 1 << 16;
+/// Most features (numeric plus categorical) an ensemble may have. Observations are dense rows, so a
+/// wider model would need more than 4 MB per sample; the bound keeps the per-feature weights and
+/// tables of a model file small.
+inline constexpr int k_max_features = 1 << 20;
+/// Most threads a setting may ask for. More than any machine's hardware threads: a larger value is a
+/// damaged file or a typo, not a choice, so it is rejected rather than clamped (a clamped setting
+/// would make a loaded model differ from the saved one).
+inline constexpr int k_max_threads = 1024;
+
 struct ensemble_settings {
     int n_outputs = 1;     ///< D: outputs of every tree
     int n_numeric = 0;     ///< numeric feature columns
@@ -35,12 +47,19 @@ struct ensemble_settings {
         return std::vector<double>(static_cast<std::size_t>(n_numeric + n_categorical), 1.0);
     }
 
+    /// Throws value_error or shape_error. The sizes are checked first, each on its own, so nothing
+    /// below (the sum of the feature counts, the slices' per-output table) overflows or allocates much.
     void validate() const {
         detail::require(n_outputs >= 1, "n_outputs must be >= 1, got ", n_outputs);
-        detail::require(n_numeric >= 0 && n_categorical >= 0 && n_numeric + n_categorical >= 1,
+        detail::require(n_outputs <= k_max_outputs, "n_outputs must be at most ", k_max_outputs, ", got ", n_outputs);
+        detail::require(n_numeric >= 0 && n_categorical >= 0 && (n_numeric > 0 || n_categorical > 0),
                         "the model needs at least one feature; got ", n_numeric, " numeric and ", n_categorical,
                         " categorical");
+        detail::require(n_numeric <= k_max_features && n_categorical <= k_max_features - n_numeric,
+                        "the model may have at most ", k_max_features, " features; got ", n_numeric, " numeric and ",
+                        n_categorical, " categorical");
         detail::require(n_threads >= 0, "n_threads must be >= 0, got ", n_threads);
+        detail::require(n_threads <= k_max_threads, "n_threads must be at most ", k_max_threads, ", got ", n_threads);
         tree.validate();
         detail::validate_slices(effective_slices(), n_outputs);
         detail::require<shape_error>(feature_weights.empty() ||

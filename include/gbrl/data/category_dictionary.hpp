@@ -7,6 +7,8 @@
 #include "gbrl/data/matrix.hpp"
 #include "gbrl/data/string_matrix.hpp"
 
+#include <cstdint>
+#include <limits>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -87,6 +89,14 @@ class category_dictionary {
 
     /// Rebuilds a dictionary from its strings in code order (as saved); duplicates are an error.
     static category_dictionary from_names(const std::vector<std::vector<std::string>>& names) {
+        // Feature indices are int and codes int32 (k_unseen_category is -1), so larger tables cannot be
+        // addressed; a model file's tables are checked here before any is built.
+        detail::require(names.size() <= static_cast<std::size_t>(std::numeric_limits<int>::max()), names.size(),
+                        " categorical features are more than a dictionary holds");
+        for (std::size_t f = 0; f < names.size(); ++f)
+            detail::require(names[f].size() < static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()),
+                            "categorical feature ", f, " has ", names[f].size(),
+                            " categories, more than 32-bit codes hold");
         category_dictionary dictionary(static_cast<int>(names.size()));
         for (std::size_t f = 0; f < names.size(); ++f)
             for (const auto& name : names[f]) {

@@ -5,19 +5,24 @@
 // checksum is FNV-1a 64 over the CBOR encoding of "model". Loading checks the format, the version,
 // the checksum, that the file's learner, criterion, generator and leaf rule are the ensemble type's,
 // and then every array of the forest; any failure is a model_file_error. docs/file-format.md lists
-// the fields.
+// the fields and the limits loading enforces (nesting, sizes, exact numbers, unique keys).
 
 #include "gbrl/boosting/ensemble.hpp"
+#include "gbrl/io/detail/bounded_parse.hpp"
 #include "gbrl/io/detail/checksum.hpp"
 #include "gbrl/io/detail/json_reading.hpp"
+#include "gbrl/io/detail/settings_reading.hpp"
 #include "gbrl/io/forest_json.hpp"
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <new>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace gbrl {
@@ -90,8 +95,8 @@ template <class Ensemble> Ensemble from_json_document(const nlohmann::json& docu
     expect("generator", Ensemble::generator_type::name);
     expect("leaf_rule", Ensemble::leaf_rule_type::name);
 
-    const auto settings = detail::read_exact<ensemble_settings>(body, "settings");
-    try {
+    const auto settings = detail::read_settings(detail::field(body, "settings"));
+    try { // the limits on sizes come first, before anything is allocated by them (docs/file-format.md)
         settings.validate();
     } catch (const error& failure) {
         throw model_file_error(detail::concat("model file: invalid settings: ", failure.what()));
@@ -143,33 +148,45 @@ void save(const Ensemble& model, const std::filesystem::path& path, file_format 
 }
 
 /// Parses file bytes as JSON (text whose first character after whitespace or a UTF-8 byte-order mark
-/// is '{') or else CBOR; any parse failure is a model_file_error.
-inline nlohmann::json parse_model_bytes(const std::vector<std::uint8_t>& bytes) {
+/// is '{') or else CBOR, at most k_max_file_nesting levels deep and without duplicate keys
+/// (bounded_parse.hpp); any parse failure is a model_file_error.
+inline nlohmann::json parse_model_bytes(std::span<const std::uint8_t> bytes) {
     detail::require<model_file_error>(!bytes.empty(), "model file: the file is empty");
     std::size_t first = bytes.size() >= 3 && bytes[0] == 0xEF && bytes[1] == 0xBB && bytes[2] == 0xBF ? 3 : 0;
     while (first < bytes.size() &&
            (bytes[first] == ' ' || bytes[first] == '\n' || bytes[first] == '\r' || bytes[first] == '\t'))
         ++first;
-    try {
-        if (first < bytes.size() && bytes[first] == '{')
-            return nlohmann::json::parse(bytes.begin() + static_cast<std::ptrdiff_t>(first), bytes.end());
-        return nlohmann::json::from_cbor(bytes);
-    } catch (const nlohmann::json::exception& failure) {
-        throw model_file_error(detail::concat("model file: cannot parse: ", failure.what()));
-    }
+    if (first < bytes.size() && bytes[first] == '{')
+        return detail::parse_bounded(bytes.subspan(first), detail::encoding::json, "model file");
+    return detail::parse_bounded(bytes, detail::encoding::cbor, "model file");
 }
 
-/// Loads an ensemble of type Ensemble from a JSON or CBOR file (detected from its first byte).
+/// Loads an ensemble of type Ensemble from a JSON or CBOR file (detected from its first byte). Every
+/// failure, running out of memory included, is a model_file_error whose message starts with the path.
 template <class Ensemble> Ensemble load(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    detail::require<model_file_error>(in.good(), "cannot open model file ", path.string());
-    std::vector<std::uint8_t> bytes;
-    try { // reading a folder, say, throws from inside the stream buffer
-        bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    } catch (const std::ios_base::failure& failure) {
-        throw model_file_error(detail::concat("cannot read model file ", path.string(), ": ", failure.what()));
+    const auto named = [&](const auto&... parts) {
+        return model_file_error(detail::concat(path.string(), ": ", parts...));
+    };
+    try {
+        std::ifstream in(path, std::ios::binary);
+        if (!in.good()) throw named("cannot open the model file");
+        std::vector<std::uint8_t> bytes;
+        try { // reading a folder, say, throws from inside the stream buffer
+            bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+        } catch (const std::ios_base::failure& failure) {
+            throw named("cannot read the model file: ", failure.what());
+        }
+        nlohmann::json document = parse_model_bytes(bytes);
+        const detail::document_release release(document); // frees it without allocating, even out of memory
+        return from_json_document<Ensemble>(document);
+    } catch (const model_file_error& failure) {
+        if (std::string_view(failure.what()).starts_with(path.string() + ": ")) throw;
+        throw named(failure.what());
+    } catch (const std::bad_alloc&) {
+        throw named("model file: out of memory while loading it");
+    } catch (const std::exception& failure) { // nothing else should reach here; if it does, say where
+        throw named("model file: ", failure.what());
     }
-    return from_json_document<Ensemble>(parse_model_bytes(bytes));
 }
 
 } // namespace gbrl

@@ -140,6 +140,10 @@ inline greedy_forest greedy_forest::from_arrays(index_t n_outputs, index_t n_num
         const auto tree = static_cast<index_t>(t);
         const index_t n_nodes = node_begin[t + 1] - node_begin[t];
         detail::require<model_file_error>(n_nodes > 0, "tree ", tree, " has no nodes");
+        // A tree no deeper than k_max_tree_depth has fewer than 2^(depth + 1) nodes; checked before the
+        // per-tree tables below are allocated for it.
+        detail::require<model_file_error>(n_nodes < (index_t{2} << k_max_tree_depth), "tree ", tree, " has ", n_nodes,
+                                          " nodes, more than a tree of depth ", k_max_tree_depth, " can have");
         std::vector<int> depth(static_cast<std::size_t>(n_nodes), 0);
         std::vector<bool> reached(static_cast<std::size_t>(n_nodes), false);
         reached[0] = true;
