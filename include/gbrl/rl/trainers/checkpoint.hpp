@@ -2,6 +2,7 @@
 // Checkpoints of an on-policy run: the model files plus the trainer's state, in one folder, so a
 // resumed run continues exactly as the uninterrupted run would have.
 
+#include "gbrl/io/detail/bounded_parse.hpp"
 #include "gbrl/io/model_file.hpp"
 #include "gbrl/rl/actor_critic.hpp"
 #include "gbrl/rl/trainers/on_policy_config.hpp"
@@ -75,7 +76,8 @@ Trainer load_checkpoint(const std::filesystem::path& folder, const on_policy_con
         std::ifstream in(path, std::ios::binary);
         detail::require<model_file_error>(in.good(), "cannot open checkpoint ", path.string());
         const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-        const nlohmann::json document = nlohmann::json::from_cbor(bytes);
+        const nlohmann::json document =
+            detail::parse_bounded(bytes, detail::encoding::cbor, detail::concat("checkpoint ", path.string()));
         const nlohmann::json& body = document.at("body");
         detail::require<model_file_error>(document.at("checksum").get<std::string>() == detail::checksum_of(body),
                                           "checkpoint ", path.string(), ": checksum mismatch; the file is damaged");
@@ -87,10 +89,16 @@ Trainer load_checkpoint(const std::filesystem::path& folder, const on_policy_con
         using model_type = std::decay_t<decltype(std::declval<const Trainer&>().model())>;
         Trainer trainer(config, detail::load_models(std::type_identity<model_type>{}, folder, settings), dist, loss,
                         prototype);
-        detail::require<model_file_error>(trainer.model().n_trees() == body.at("trees").get<index_t>(), "checkpoint ",
-                                          folder.string(), ": the model files hold ", trainer.model().n_trees(),
-                                          " trees but the trainer state was saved with ",
-                                          body.at("trees").get<index_t>());
+        const auto trees = [&] { // exactly an integer, not 1.5 read as 1
+            try {
+                return detail::read_value<index_t>(body.at("trees"), "trees");
+            } catch (const model_file_error& failure) {
+                throw model_file_error(detail::concat("checkpoint ", path.string(), ": ", failure.what()));
+            }
+        }();
+        detail::require<model_file_error>(trainer.model().n_trees() == trees, "checkpoint ", folder.string(),
+                                          ": the model files hold ", trainer.model().n_trees(),
+                                          " trees but the trainer state was saved with ", trees);
         trainer.restore_state(body.at("state"));
         return trainer;
     } catch (const model_file_error&) {
