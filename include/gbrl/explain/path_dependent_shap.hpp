@@ -68,13 +68,13 @@ void add_tree_expectation(const Tree& tree, typename Tree::node_id node, double 
 
 /// A child of a node waiting to be entered: the node, where its path lies (length positions, its
 /// parent's), and the fractions that extend the path by the parent's split feature.
-template <class NodeId> struct pending_child {
+template <class NodeId, class Lanes> struct pending_child {
     NodeId node;
-    path_position* path;
+    path_position<Lanes>* path;
     int length;
     std::int32_t feature;
     double zero;
-    lane_doubles one;
+    Lanes one;
 };
 
 /// Algorithm 2's RECURSE for up to k_shap_lanes samples and one tree, adding into phi, lane-major:
@@ -82,31 +82,34 @@ template <class NodeId> struct pending_child {
 /// is one vector operation. Lanes past the batch repeat its last sample and are discarded later.
 /// The recursion is a loop over a stack of pending children, so that the whole walk inlines into the
 /// instruction-set variants of walk_block below.
-template <class Tree> class path_dependent_walk {
+/// \tparam Lanes a lane_doubles.
+template <class Tree, class Lanes> class path_dependent_walk {
   public:
     using node_id = typename Tree::node_id;
+    using position = path_position<Lanes>;
+    using pending = pending_child<node_id, Lanes>;
 
     /// paths holds (max_depth + 2)^2 positions: a copy of the path for each level that needs one;
     /// pending holds max_depth + 2 entries.
     GBRL_SHAP_INLINE path_dependent_walk(const Tree& tree, const float* const* numeric_rows,
                                          const std::int32_t* const* code_rows, std::int32_t n_numeric,
-                                         index_t n_outputs, int max_depth, path_position* paths,
-                                         pending_child<node_id>* pending, double* phi)
+                                         index_t n_outputs, int max_depth, position* paths, pending* pending_children,
+                                         double* phi)
         : tree_(tree), numeric_rows_(numeric_rows), code_rows_(code_rows), n_numeric_(n_numeric), n_outputs_(n_outputs),
-          stride_(max_depth + 2), paths_(paths), pending_(pending), phi_(phi) {}
+          stride_(max_depth + 2), paths_(paths), pending_(pending_children), phi_(phi) {}
 
     GBRL_SHAP_INLINE void run() {
         int n_pending = 1;
-        pending_child<node_id>& root = pending_[0];
+        pending& root = pending_[0];
         root.node = tree_.root();
         root.path = paths_;
         root.length = 0;
         root.feature = -1;
         root.zero = 1;
-        set_lanes(root.one, 1.0);
+        root.one.fill(1.0);
         while (n_pending > 0) {
-            const pending_child<node_id>& child = pending_[--n_pending];
-            path_position* path = child.path;
+            const pending& child = pending_[--n_pending];
+            position* path = child.path;
             extend_path(path, child.length, child.zero, child.one, child.feature);
             const int length = child.length + 1;
             if (tree_.is_leaf(child.node))
@@ -119,13 +122,13 @@ template <class Tree> class path_dependent_walk {
   private:
     /// At an inner node whose path is extended: pushes the children to enter (none of whom adds
     /// anything is left out) and returns the new stack size.
-    GBRL_SHAP_INLINE int split(node_id node, path_position* path, int length, int n_pending) {
+    GBRL_SHAP_INLINE int split(node_id node, position* path, int length, int n_pending) {
         const split_condition& condition = tree_.condition(node);
         // A feature split on again above: its earlier splits' fractions carry into this one's, and
         // it leaves the path so that it appears once (the paper's FINDFIRST and UNWIND).
         double incoming_zero = 1;
-        lane_doubles incoming_one;
-        set_lanes(incoming_one, 1.0);
+        Lanes incoming_one;
+        incoming_one.fill(1.0);
         for (int k = 1; k < length; ++k)
             if (path[k].feature == condition.feature) {
                 incoming_zero = path[k].zero;
@@ -135,20 +138,22 @@ template <class Tree> class path_dependent_walk {
                 break;
             }
         const auto [left_fraction, right_fraction] = child_fractions(tree_, node);
-        pending_child<node_id>& right = pending_[n_pending];
-        pending_child<node_id>& left = pending_[n_pending + 1];
+        pending& right = pending_[n_pending];
+        pending& left = pending_[n_pending + 1];
         bool any_left = false;
         bool any_right = false;
-        lane_doubles goes_right{};
+        double lanes[k_shap_lanes];
         for (int s = 0; s < k_shap_lanes; ++s)
-            goes_right[s] = condition.goes_right(numeric_rows_[s], code_rows_[s], n_numeric_) ? 1.0 : 0.0;
-        const lane_doubles none{};
-        select_nonzero(left.one, goes_right, none, incoming_one);
-        select_nonzero(right.one, goes_right, incoming_one, none);
-        for (int s = 0; s < k_shap_lanes; ++s) {
-            any_left = any_left || left.one[s] != 0;
-            any_right = any_right || right.one[s] != 0;
-        }
+            lanes[s] = condition.goes_right(numeric_rows_[s], code_rows_[s], n_numeric_) ? 1.0 : 0.0;
+        Lanes goes_right;
+        goes_right.load(lanes);
+        const Lanes none{};
+        left.one.select_nonzero(goes_right, none, incoming_one);
+        right.one.select_nonzero(goes_right, incoming_one, none);
+        left.one.store(lanes);
+        for (const double one : lanes) any_left = any_left || one != 0;
+        right.one.store(lanes);
+        for (const double one : lanes) any_right = any_right || one != 0;
         left.zero = incoming_zero * left_fraction;
         right.zero = incoming_zero * right_fraction;
         // A child entered with zero fraction 0 by a lane whose one fraction is 0 adds nothing to that
@@ -175,15 +180,15 @@ template <class Tree> class path_dependent_walk {
     }
 
     /// The leaf's value times each path feature's weight, into the lanes' phi.
-    GBRL_SHAP_INLINE void add_leaf(const float* values, const path_position* path, int length) {
-        lane_doubles not_followed;
-        lane_doubles followed;
-        lane_doubles scale;
+    GBRL_SHAP_INLINE void add_leaf(const float* values, const position* path, int length) {
+        Lanes not_followed;
+        Lanes followed;
+        Lanes scale;
         unwound_weight_not_followed(path, length, not_followed);
         for (int i = 1; i < length; ++i) {
             unwound_weight_followed(path, length, i, followed);
-            select_nonzero(scale, path[i].one, followed, not_followed);
-            auto* out = reinterpret_cast<lane_doubles*>(phi_) + static_cast<index_t>(path[i].feature) * n_outputs_;
+            scale.select_nonzero(path[i].one, followed, not_followed);
+            auto* out = reinterpret_cast<Lanes*>(phi_) + static_cast<index_t>(path[i].feature) * n_outputs_;
             for (index_t d = 0; d < n_outputs_; ++d) out[d] += scale * static_cast<double>(values[d]);
         }
     }
@@ -194,14 +199,15 @@ template <class Tree> class path_dependent_walk {
     std::int32_t n_numeric_;
     index_t n_outputs_;
     int stride_;
-    path_position* paths_;
-    pending_child<node_id>* pending_;
+    position* paths_;
+    pending* pending_;
     double* phi_;
 };
 
 /// Rows [first, last) of features through trees [first_tree, last_tree), into sums in shap_values'
 /// layout (rows x n_features x n_outputs), lanes of k_shap_lanes rows at a time.
-template <class Forest>
+/// \tparam Width the lane_doubles width of the instruction set the block is compiled for.
+template <int Width, class Forest>
 GBRL_SHAP_INLINE void path_dependent_block(const Forest& forest, const feature_view& features, index_t first_tree,
                                            index_t last_tree, int max_depth, index_t first, index_t last,
                                            double* sums) {
@@ -210,8 +216,9 @@ GBRL_SHAP_INLINE void path_dependent_block(const Forest& forest, const feature_v
     const index_t n_outputs = forest.n_outputs();
     const index_t per_row = features.n_features() * n_outputs;
     const index_t groups = (last - first + k_shap_lanes - 1) / k_shap_lanes;
-    std::vector<path_position> paths(static_cast<std::size_t>((max_depth + 2) * (max_depth + 2)));
-    std::vector<pending_child<node_id>> pending(static_cast<std::size_t>(max_depth + 2));
+    using lanes_type = lane_doubles<Width>;
+    std::vector<path_position<lanes_type>> paths(static_cast<std::size_t>((max_depth + 2) * (max_depth + 2)));
+    std::vector<pending_child<node_id, lanes_type>> pending(static_cast<std::size_t>(max_depth + 2));
     std::vector<double> lanes(static_cast<std::size_t>(groups * per_row * k_shap_lanes), 0.0);
     std::vector<const float*> numeric_rows(static_cast<std::size_t>(groups * k_shap_lanes));
     std::vector<const std::int32_t*> code_rows(numeric_rows.size());
@@ -225,9 +232,9 @@ GBRL_SHAP_INLINE void path_dependent_block(const Forest& forest, const feature_v
     for (index_t t = first_tree; t < last_tree; ++t) {
         const tree_type tree(forest, t, covers);
         for (index_t g = 0; g < groups; ++g)
-            path_dependent_walk<tree_type>(tree, numeric_rows.data() + g * k_shap_lanes,
-                                           code_rows.data() + g * k_shap_lanes, n_numeric, n_outputs, max_depth,
-                                           paths.data(), pending.data(), lanes.data() + g * per_row * k_shap_lanes)
+            path_dependent_walk<tree_type, lanes_type>(
+                tree, numeric_rows.data() + g * k_shap_lanes, code_rows.data() + g * k_shap_lanes, n_numeric, n_outputs,
+                max_depth, paths.data(), pending.data(), lanes.data() + g * per_row * k_shap_lanes)
                 .run();
     }
     for (index_t i = first; i < last; ++i) {
@@ -238,14 +245,19 @@ GBRL_SHAP_INLINE void path_dependent_block(const Forest& forest, const feature_v
     }
 }
 
-/// path_dependent_block compiled for AVX-512, where the compiler can target it: a lane vector of
-/// k_shap_lanes doubles is then one register.
+/// path_dependent_block compiled for AVX2 and AVX-512, where the compiler can target them.
 #if GBRL_SHAP_HAS_TARGETS
+template <class Forest>
+GBRL_SHAP_TARGET_AVX2 void path_dependent_block_avx2(const Forest& forest, const feature_view& features,
+                                                     index_t first_tree, index_t last_tree, int max_depth,
+                                                     index_t first, index_t last, double* sums) {
+    path_dependent_block<k_avx2_lane_width>(forest, features, first_tree, last_tree, max_depth, first, last, sums);
+}
 template <class Forest>
 GBRL_SHAP_TARGET_AVX512 void path_dependent_block_avx512(const Forest& forest, const feature_view& features,
                                                          index_t first_tree, index_t last_tree, int max_depth,
                                                          index_t first, index_t last, double* sums) {
-    path_dependent_block(forest, features, first_tree, last_tree, max_depth, first, last, sums);
+    path_dependent_block<k_avx512_lane_width>(forest, features, first_tree, last_tree, max_depth, first, last, sums);
 }
 #endif
 
@@ -256,10 +268,12 @@ void path_dependent_block_dispatch(shap_isa isa, const Forest& forest, const fea
 #if GBRL_SHAP_HAS_TARGETS
     if (isa == shap_isa::avx512)
         return path_dependent_block_avx512(forest, features, first_tree, last_tree, max_depth, first, last, sums);
+    if (isa == shap_isa::avx2)
+        return path_dependent_block_avx2(forest, features, first_tree, last_tree, max_depth, first, last, sums);
 #else
     (void)isa;
 #endif
-    path_dependent_block(forest, features, first_tree, last_tree, max_depth, first, last, sums);
+    path_dependent_block<k_baseline_lane_width>(forest, features, first_tree, last_tree, max_depth, first, last, sums);
 }
 
 } // namespace detail

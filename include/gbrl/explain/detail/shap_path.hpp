@@ -21,63 +21,95 @@
 
 #include <array>
 #include <cstdint>
+#include <cstring>
 
 namespace gbrl::detail {
 
 /// Samples that walk a tree together.
 inline constexpr int k_shap_lanes = 8;
 
-// Defining GBRL_SHAP_PLAIN_LANES before including gbrl takes the plain-array lanes, to test them.
-#if defined(__GNUC__) && !defined(GBRL_SHAP_PLAIN_LANES)
-/// One double per lane, as one vector: GCC and Clang compile its arithmetic to the widest registers
-/// the function's instruction set has (four SSE2 operations, or one AVX-512 operation), where loops
-/// over lanes were left scalar. Aligned like a double, so that path positions stay small.
-using lane_doubles = double __attribute__((vector_size(k_shap_lanes * sizeof(double)), aligned(alignof(double))));
-// Lane vectors are passed by reference and never returned, so that no function's calling
-// convention depends on the instruction set (GCC warns where it would).
-GBRL_SHAP_INLINE void set_lanes(lane_doubles& out, double value) { out = lane_doubles{} + value; }
-/// Per lane, a where mask is nonzero, else b.
-GBRL_SHAP_INLINE void select_nonzero(lane_doubles& out, const lane_doubles& mask, const lane_doubles& a,
-                                     const lane_doubles& b) {
-    out = mask != 0 ? a : b;
-}
-#else
-/// The same as a plain array where the compiler has no vector extension.
-struct lane_doubles {
-    double v[k_shap_lanes] = {};
-    double& operator[](int s) { return v[s]; }
-    double operator[](int s) const { return v[s]; }
+/// One double per lane, as k_shap_lanes / Width parts of Width doubles. A part is a GCC and Clang
+/// vector (vector_size) that the compiler maps onto one register of the function's instruction set:
+/// Width 2 for SSE2, 4 for AVX2, 8 for AVX-512. A part wider than the registers made GCC go through
+/// the stack (a vector of eight ran 5.2 s in AVX2 and 4.0 s in SSE2 on the benchmark's case, against
+/// 1.5 s and 1.9 s with parts of their own width), so each variant takes its own Width. Width 1 is plain
+/// doubles, for compilers without the extension. Parts are aligned like a double, so that path
+/// positions stay small.
+// GCC takes vector_size only from a constant it can see outside a template, hence one
+// specialisation per width.
+template <int Width> struct lane_part {
+    static_assert(Width == 1, "vector lanes need GCC's vector extension");
+    using type = double;
+};
+#if defined(__GNUC__)
+template <> struct lane_part<2> {
+    using type = double __attribute__((vector_size(2 * sizeof(double)), aligned(alignof(double))));
+};
+template <> struct lane_part<4> {
+    using type = double __attribute__((vector_size(4 * sizeof(double)), aligned(alignof(double))));
+};
+template <> struct lane_part<8> {
+    using type = double __attribute__((vector_size(8 * sizeof(double)), aligned(alignof(double))));
+};
+#endif
+
+template <int Width> struct lane_doubles {
+    static constexpr int n_parts = k_shap_lanes / Width;
+    using part = typename lane_part<Width>::type;
+    part parts[n_parts] = {};
+
+    /// From and to k_shap_lanes doubles in memory.
+    GBRL_SHAP_INLINE void load(const double* values) { std::memcpy(parts, values, sizeof parts); }
+    GBRL_SHAP_INLINE void store(double* values) const { std::memcpy(values, parts, sizeof parts); }
+    GBRL_SHAP_INLINE void fill(double value) {
+        for (part& p : parts) p = part{} + value;
+    }
+    /// Per lane, a where mask is nonzero, else b.
+    GBRL_SHAP_INLINE void select_nonzero(const lane_doubles& mask, const lane_doubles& a, const lane_doubles& b) {
+        for (int k = 0; k < n_parts; ++k) parts[k] = mask.parts[k] != 0 ? a.parts[k] : b.parts[k];
+    }
+
 #define GBRL_SHAP_LANE_OP(op)                                                                                          \
-    friend lane_doubles operator op(lane_doubles a, lane_doubles b) {                                                  \
-        for (int s = 0; s < k_shap_lanes; ++s) a.v[s] = a.v[s] op b.v[s];                                              \
+    friend GBRL_SHAP_INLINE lane_doubles operator op(lane_doubles a, const lane_doubles& b) {                          \
+        for (int k = 0; k < n_parts; ++k) a.parts[k] = a.parts[k] op b.parts[k];                                       \
         return a;                                                                                                      \
     }                                                                                                                  \
-    friend lane_doubles operator op(lane_doubles a, double b) {                                                        \
-        for (int s = 0; s < k_shap_lanes; ++s) a.v[s] = a.v[s] op b;                                                   \
+    friend GBRL_SHAP_INLINE lane_doubles operator op(lane_doubles a, double b) {                                       \
+        for (int k = 0; k < n_parts; ++k) a.parts[k] = a.parts[k] op b;                                                \
         return a;                                                                                                      \
     }                                                                                                                  \
-    lane_doubles& operator op##=(lane_doubles b) { return *this = *this op b; }                                        \
-    lane_doubles& operator op##=(double b) { return *this = *this op b; }
+    GBRL_SHAP_INLINE lane_doubles& operator op##=(const lane_doubles& b) {                                             \
+        for (int k = 0; k < n_parts; ++k) parts[k] = parts[k] op b.parts[k];                                           \
+        return *this;                                                                                                  \
+    }                                                                                                                  \
+    GBRL_SHAP_INLINE lane_doubles& operator op##=(double b) {                                                          \
+        for (int k = 0; k < n_parts; ++k) parts[k] = parts[k] op b;                                                    \
+        return *this;                                                                                                  \
+    }
     GBRL_SHAP_LANE_OP(+)
     GBRL_SHAP_LANE_OP(-)
     GBRL_SHAP_LANE_OP(*)
 #undef GBRL_SHAP_LANE_OP
 };
-inline void set_lanes(lane_doubles& out, double value) {
-    for (double& v : out.v) v = value;
-}
-inline void select_nonzero(lane_doubles& out, const lane_doubles& mask, const lane_doubles& a, const lane_doubles& b) {
-    for (int s = 0; s < k_shap_lanes; ++s) out.v[s] = mask.v[s] != 0 ? a.v[s] : b.v[s];
-}
+
+/// The widths the walks are compiled for: one register of SSE2 (the x86-64 baseline; plain doubles
+/// without the extension), AVX2 and AVX-512.
+#if defined(__GNUC__) && !defined(GBRL_SHAP_PLAIN_LANES)
+inline constexpr int k_baseline_lane_width = 2;
+#else
+inline constexpr int k_baseline_lane_width = 1;
 #endif
+inline constexpr int k_avx2_lane_width = 4;
+inline constexpr int k_avx512_lane_width = 8;
 
 /// One feature of the unique path. Position 0 of every path is a placeholder with feature -1, so
 /// that the weights at position k count the subsets of size k of the real features.
-struct path_position {
+/// \tparam Lanes a lane_doubles.
+template <class Lanes> struct path_position {
     std::int32_t feature = -1;
-    double zero = 1;       ///< product of the cover fractions of the path's splits on this feature
-    lane_doubles one{};    ///< per lane: 1 where the sample takes all those splits' path branches, else 0
-    lane_doubles weight{}; ///< per lane: w of the subsets of this size (by position, not by feature)
+    double zero = 1; ///< product of the cover fractions of the path's splits on this feature
+    Lanes one{};     ///< per lane: 1 where the sample takes all those splits' path branches, else 0
+    Lanes weight{};  ///< per lane: w of the subsets of this size (by position, not by feature)
 };
 
 /// 1 / k for the path lengths that occur (at most k_max_tree_depth + 1 positions).
@@ -91,13 +123,14 @@ GBRL_SHAP_INLINE double reciprocal(int k) { return k_reciprocal[static_cast<std:
 
 /// EXTEND: appends feature with its zero fraction and the lanes' one fractions to the path of
 /// `length` positions (length + 1 after).
-GBRL_SHAP_INLINE void extend_path(path_position* path, int length, double zero, const lane_doubles& one,
+template <class Lanes>
+GBRL_SHAP_INLINE void extend_path(path_position<Lanes>* path, int length, double zero, const Lanes& one,
                                   std::int32_t feature) {
-    path_position& last = path[length];
+    path_position<Lanes>& last = path[length];
     last.feature = feature;
     last.zero = zero;
     last.one = one;
-    set_lanes(last.weight, length == 0 ? 1.0 : 0.0);
+    last.weight.fill(length == 0 ? 1.0 : 0.0);
     const double inverse = reciprocal(length + 1);
     for (int i = length - 1; i >= 0; --i) {
         path[i + 1].weight += one * path[i].weight * ((i + 1) * inverse);
@@ -109,17 +142,17 @@ GBRL_SHAP_INLINE void extend_path(path_position* path, int length, double zero, 
 /// weights do not depend on the order the features were added). A lane whose one fraction there is
 /// 0 divides by the zero fraction; where that is 0 too, the lane's weights are all 0 already (the
 /// subtree contributes nothing to it), and stay 0.
-GBRL_SHAP_INLINE void unwind_path(path_position* path, int length, int index) {
-    const lane_doubles one = path[index].one;
+template <class Lanes> GBRL_SHAP_INLINE void unwind_path(path_position<Lanes>* path, int length, int index) {
+    const Lanes one = path[index].one;
     const double zero = path[index].zero;
     const double not_followed = zero != 0 ? length / zero : 0.0;
     const double back = zero * reciprocal(length);
-    lane_doubles next = path[length - 1].weight;
+    Lanes next = path[length - 1].weight;
     for (int j = length - 2; j >= 0; --j) {
-        const lane_doubles kept = path[j].weight;
-        const lane_doubles followed = next * (length * reciprocal(j + 1));
+        const Lanes kept = path[j].weight;
+        const Lanes followed = next * (length * reciprocal(j + 1));
         next = kept - followed * (back * (length - 1 - j));
-        select_nonzero(path[j].weight, one, followed, kept * (not_followed * reciprocal(length - 1 - j)));
+        path[j].weight.select_nonzero(one, followed, kept * (not_followed * reciprocal(length - 1 - j)));
     }
     for (int j = index; j < length - 1; ++j) {
         path[j].feature = path[j + 1].feature;
@@ -130,13 +163,14 @@ GBRL_SHAP_INLINE void unwind_path(path_position* path, int length, int index) {
 
 /// Per lane, sum(UNWIND(path, index).w) * (one - zero) for the lanes that follow position index
 /// (one fraction 1), without changing the path: the weight a leaf gives that feature, before its value.
-GBRL_SHAP_INLINE void unwound_weight_followed(const path_position* path, int length, int index, lane_doubles& out) {
+template <class Lanes>
+GBRL_SHAP_INLINE void unwound_weight_followed(const path_position<Lanes>* path, int length, int index, Lanes& out) {
     const double zero = path[index].zero;
     const double back = zero * reciprocal(length);
-    lane_doubles next = path[length - 1].weight;
-    lane_doubles total{};
+    Lanes next = path[length - 1].weight;
+    Lanes total{};
     for (int j = length - 2; j >= 0; --j) {
-        const lane_doubles weight = next * (length * reciprocal(j + 1));
+        const Lanes weight = next * (length * reciprocal(j + 1));
         total += weight;
         next = path[j].weight - weight * (back * (length - 1 - j));
     }
@@ -146,8 +180,9 @@ GBRL_SHAP_INLINE void unwound_weight_followed(const path_position* path, int len
 /// The same for the lanes that do not follow a position (one fraction 0): sum(UNWIND.w) is then
 /// length / zero * sum_j w_j / (length - 1 - j), and (one - zero) = -zero cancels the division, so
 /// it is one value per lane for all such positions, whatever their zero fractions.
-GBRL_SHAP_INLINE void unwound_weight_not_followed(const path_position* path, int length, lane_doubles& out) {
-    out = lane_doubles{};
+template <class Lanes>
+GBRL_SHAP_INLINE void unwound_weight_not_followed(const path_position<Lanes>* path, int length, Lanes& out) {
+    out = Lanes{};
     for (int j = length - 2; j >= 0; --j) out += path[j].weight * (-length * reciprocal(length - 1 - j));
 }
 
