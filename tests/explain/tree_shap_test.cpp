@@ -444,3 +444,20 @@ TEST_CASE("SHAP of categorical strings equals SHAP of their codes, unknown strin
         categorical += std::abs(from_codes(i, 2, 0)) + std::abs(from_codes(i, 3, 0));
     CHECK(categorical > 0);
 }
+
+TEST_CASE("interventional SHAP of greedy trees too large for a bit word of decisions equals brute force",
+          "[explain][shap][interventional]") {
+    gbrl::rng random(31);
+    index_t largest = 0;
+    for (int trial = 0; trial < 6; ++trial) {
+        const auto model = random_model<greedy_model>(random, 3, 1, 2, 3, 8, 0.1);
+        for (index_t t = 0; t < model.n_trees(); ++t)
+            largest = std::max(largest, model.forest().node_begin()[static_cast<std::size_t>(t) + 1] -
+                                            model.forest().node_begin()[static_cast<std::size_t>(t)]);
+        const observations x = random_observations(random, 4, 3, 1);
+        const observations background = random_observations(random, 3, 3, 1);
+        check_interventional_against_brute_force(model, x, background, {0, model.n_trees()});
+        check_path_dependent_against_brute_force(model, x, {0, model.n_trees()});
+    }
+    REQUIRE(largest > 64); // some tree took the walk that tests the rows at every split
+}

@@ -21,6 +21,7 @@
 #include "gbrl/explain/shap_values.hpp"
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace gbrl {
@@ -47,18 +48,42 @@ inline const std::vector<double>& shap_weights() {
     return table;
 }
 
+/// Where a pair's rows go at a split: from the bit words of tree views' decisions(), computed once
+/// per row and tree ...
+struct decided_pair {
+    std::uint64_t sample;
+    std::uint64_t background;
+    template <class Tree>
+    [[nodiscard]] std::pair<bool, bool> at(const Tree& /*tree*/, typename Tree::node_id node,
+                                           const split_condition& /*condition*/, std::int32_t /*n_numeric*/) const {
+        return {Tree::decided_right(sample, node), Tree::decided_right(background, node)};
+    }
+};
+/// ... or by testing the rows (trees too large for a bit word).
+struct tested_pair {
+    const float* sample_numeric;
+    const std::int32_t* sample_codes;
+    const float* background_numeric;
+    const std::int32_t* background_codes;
+    template <class Tree>
+    [[nodiscard]] std::pair<bool, bool> at(const Tree& /*tree*/, typename Tree::node_id /*node*/,
+                                           const split_condition& condition, std::int32_t n_numeric) const {
+        return {condition.goes_right(sample_numeric, sample_codes, n_numeric),
+                condition.goes_right(background_numeric, background_codes, n_numeric)};
+    }
+};
+
 /// One tree's walk for one (sample, background row) pair, adding into phi (n_features x n_outputs).
-template <class Tree> class interventional_walk {
+/// \tparam Pair decided_pair or tested_pair.
+template <class Tree, class Pair> class interventional_walk {
   public:
     using node_id = typename Tree::node_id;
 
     /// side holds one entry per feature, all open; stack at least the tree's depth.
-    interventional_walk(const Tree& tree, const float* sample_numeric, const std::int32_t* sample_codes,
-                        const float* background_numeric, const std::int32_t* background_codes, std::int32_t n_numeric,
-                        index_t n_outputs, shap_side* side, std::int32_t* stack, double* phi)
-        : tree_(tree), sample_numeric_(sample_numeric), sample_codes_(sample_codes),
-          background_numeric_(background_numeric), background_codes_(background_codes), n_numeric_(n_numeric),
-          n_outputs_(n_outputs), side_(side), stack_(stack), phi_(phi), weights_(shap_weights().data()) {}
+    interventional_walk(const Tree& tree, const Pair& pair, std::int32_t n_numeric, index_t n_outputs, shap_side* side,
+                        std::int32_t* stack, double* phi)
+        : tree_(tree), pair_(pair), n_numeric_(n_numeric), n_outputs_(n_outputs), side_(side), stack_(stack), phi_(phi),
+          weights_(shap_weights().data()) {}
 
     void run() { walk(tree_.root(), 0, 0); }
 
@@ -66,8 +91,7 @@ template <class Tree> class interventional_walk {
     void walk(node_id node, int on_sample, int on_background) {
         while (!tree_.is_leaf(node)) {
             const split_condition& condition = tree_.condition(node);
-            const bool sample_right = condition.goes_right(sample_numeric_, sample_codes_, n_numeric_);
-            const bool background_right = condition.goes_right(background_numeric_, background_codes_, n_numeric_);
+            const auto [sample_right, background_right] = pair_.at(tree_, node, condition, n_numeric_);
             const shap_side side = side_[condition.feature];
             if (side == shap_side::sample || (side == shap_side::open && sample_right == background_right)) {
                 node = tree_.child(node, sample_right);
@@ -98,10 +122,7 @@ template <class Tree> class interventional_walk {
     }
 
     const Tree& tree_;
-    const float* sample_numeric_;
-    const std::int32_t* sample_codes_;
-    const float* background_numeric_;
-    const std::int32_t* background_codes_;
+    const Pair& pair_;
     std::int32_t n_numeric_;
     index_t n_outputs_;
     shap_side* side_;
@@ -157,15 +178,35 @@ shap_values interventional_shap(const Forest& forest, const output_vector& bias,
             std::vector<detail::shap_side> side(static_cast<std::size_t>(n_features), detail::shap_side::open);
             std::vector<std::int32_t> stack(static_cast<std::size_t>(max_depth + 1));
             std::vector<double> unused;
+            std::vector<std::uint64_t> background_bits(static_cast<std::size_t>(n_background));
             for (index_t t = range.first; t < range.last; ++t) {
                 const tree_type tree(forest, t, unused);
-                for (index_t i = first; i < last; ++i)
+                if (tree.fits_decisions()) {
+                    // Each row's decisions once per tree, not once per pair.
                     for (index_t b = 0; b < n_background; ++b)
-                        detail::interventional_walk<tree_type>(tree, features.numeric_row(i), features.code_row(i),
-                                                               background.numeric_row(b), background.code_row(b),
-                                                               n_numeric, n_outputs, side.data(), stack.data(),
-                                                               sums + (i - first) * per_row)
+                        background_bits[static_cast<std::size_t>(b)] =
+                            tree.decisions(background.numeric_row(b), background.code_row(b), n_numeric);
+                    for (index_t i = first; i < last; ++i) {
+                        const std::uint64_t sample =
+                            tree.decisions(features.numeric_row(i), features.code_row(i), n_numeric);
+                        for (index_t b = 0; b < n_background; ++b) {
+                            const detail::decided_pair pair{sample, background_bits[static_cast<std::size_t>(b)]};
+                            detail::interventional_walk<tree_type, detail::decided_pair>(
+                                tree, pair, n_numeric, n_outputs, side.data(), stack.data(),
+                                sums + (i - first) * per_row)
+                                .run();
+                        }
+                    }
+                    continue;
+                }
+                for (index_t i = first; i < last; ++i)
+                    for (index_t b = 0; b < n_background; ++b) {
+                        const detail::tested_pair pair{features.numeric_row(i), features.code_row(i),
+                                                       background.numeric_row(b), background.code_row(b)};
+                        detail::interventional_walk<tree_type, detail::tested_pair>(
+                            tree, pair, n_numeric, n_outputs, side.data(), stack.data(), sums + (i - first) * per_row)
                             .run();
+                    }
             }
             const double scale = 1.0 / static_cast<double>(n_background);
             for (index_t k = 0; k < (last - first) * per_row; ++k) sums[k] *= scale;

@@ -25,7 +25,9 @@ class greedy_shap_tree {
         : nodes_(forest.nodes().data() + forest.node_begin()[static_cast<std::size_t>(tree)]),
           covers_(forest.covers().data() + forest.node_begin()[static_cast<std::size_t>(tree)]),
           leaf_values_(forest.leaf_values().data() + forest.leaf_begin()[static_cast<std::size_t>(tree)]),
-          n_outputs_(forest.n_outputs()) {}
+          n_outputs_(forest.n_outputs()),
+          n_nodes_(static_cast<int>(forest.node_begin()[static_cast<std::size_t>(tree) + 1] -
+                                    forest.node_begin()[static_cast<std::size_t>(tree)])) {}
 
     [[nodiscard]] static node_id root() { return 0; }
     [[nodiscard]] bool is_leaf(node_id node) const { return nodes_[node].leaf >= 0; }
@@ -35,11 +37,26 @@ class greedy_shap_tree {
     /// The leaf's n_outputs values.
     [[nodiscard]] const float* values(node_id leaf) const { return leaf_values_ + nodes_[leaf].leaf * n_outputs_; }
 
+    /// Every split's decision for one row as a bit word (bit k: node k goes right), where the tree
+    /// has at most 64 nodes (fits_decisions), so that a walk that meets a row many times tests each
+    /// split once.
+    [[nodiscard]] bool fits_decisions() const { return n_nodes_ <= 64; }
+    [[nodiscard]] std::uint64_t decisions(const float* numeric_row, const std::int32_t* code_row,
+                                          std::int32_t n_numeric) const {
+        std::uint64_t bits = 0;
+        for (int k = 0; k < n_nodes_; ++k)
+            if (nodes_[k].leaf < 0 && nodes_[k].condition.goes_right(numeric_row, code_row, n_numeric))
+                bits |= std::uint64_t{1} << k;
+        return bits;
+    }
+    [[nodiscard]] static bool decided_right(std::uint64_t bits, node_id node) { return ((bits >> node) & 1u) != 0; }
+
   private:
     const greedy_node* nodes_;
     const float* covers_;
     const float* leaf_values_;
     index_t n_outputs_;
+    int n_nodes_;
 };
 
 /// Tree t of an oblivious forest. Node k (heap numbering) is at level bit_width(k) - 1; the leaves
@@ -74,6 +91,19 @@ class oblivious_shap_tree {
     }
     [[nodiscard]] const float* values(node_id leaf) const {
         return leaf_values_ + static_cast<index_t>(leaf - (node_id{1} << depth_)) * n_outputs_;
+    }
+
+    /// Every level's decision for one row as a bit word (bit l: level l goes right).
+    [[nodiscard]] static bool fits_decisions() { return true; }
+    [[nodiscard]] std::uint64_t decisions(const float* numeric_row, const std::int32_t* code_row,
+                                          std::int32_t n_numeric) const {
+        std::uint64_t bits = 0;
+        for (int l = 0; l < depth_; ++l)
+            if (levels_[l].goes_right(numeric_row, code_row, n_numeric)) bits |= std::uint64_t{1} << l;
+        return bits;
+    }
+    [[nodiscard]] static bool decided_right(std::uint64_t bits, node_id node) {
+        return ((bits >> level(node)) & 1u) != 0;
     }
 
   private:
