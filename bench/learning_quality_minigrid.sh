@@ -32,7 +32,7 @@ printf '%s\n' "${jobs[@]}" | xargs -P "$parallel" -L 1 bash -c '
   algo=$0 env=$1 seed=$2 steps=$3
   out=runs/quality-minigrid/$env-$algo-seed$seed
   [ -f "$out/summary.json" ] && exit 0
-  if [ -f "$out/checkpoint/trainer.cbor" ]; then
+  if [ -f "$out/checkpoint/manifest.json" ] || [ -f "$out/checkpoint/trainer.cbor" ]; then
     '"$program"' --resume --out "$out" --steps "$steps" --quiet --eval-episodes 100 && echo "done $out"
   else
     '"$program"' --env "$env" --algo "$algo" --seed "$seed" --steps "$steps" --set n_threads=1 --set log_interval_seconds=0.25 \

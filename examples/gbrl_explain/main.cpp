@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 #include <gbrl/io/model_file.hpp>
 #include <gbrl/rl/envs/registry.hpp>
+#include <gbrl/rl/trainers/checkpoint.hpp>
 
 #include <cstdio>
 #include <exception>
@@ -55,12 +56,15 @@ model_source from_run_folder(const fs::path& run) {
     } catch (const nlohmann::json::exception& failure) {
         throw gbrl::value_error(gbrl::detail::concat((run / "config.json").string(), ": ", failure.what()));
     }
-    source.model_file = run / "checkpoint" / (source.shared ? "model.cbor" : "policy.cbor");
+    source.model_file =
+        gbrl::rl::checkpoint_part_path(run / "checkpoint", source.shared ? "model.cbor" : "policy.cbor");
     return source;
 }
 
 /// A model file on its own: its learner and criterion are read from the file.
-model_source from_model_file(const fs::path& file, const std::string& env, bool value_output) {
+model_source from_model_file(fs::path file, const std::string& env, bool value_output) {
+    if (fs::is_directory(file)) // a checkpoint folder: its current model
+        file = gbrl::rl::checkpoint_part_path(file, value_output ? "model.cbor" : "policy.cbor");
     std::ifstream in(file, std::ios::binary);
     gbrl::detail::require<gbrl::model_file_error>(in.good(), "cannot open model file ", file.string());
     const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -136,7 +140,7 @@ int main(int argc, char** argv) {
     bool fixed_point = false;
     bool quiet = false;
     app.add_option("run", run_folder, "a gbrl_train run folder (config.json and checkpoint/)");
-    app.add_option("--model", model_file, "a model file instead of a run folder (with --env)");
+    app.add_option("--model", model_file, "a model file, or a checkpoint folder, instead of a run folder (with --env)");
     app.add_option("--env", env, "the model's environment id (with --model)");
     app.add_flag("--no-value", no_value, "with --model: the model has policy outputs only (a separate actor-critic)");
     app.add_option("--out", out, "output folder (default: RUN/explain)");

@@ -12,6 +12,7 @@
 #endif
 
 #include <gbrl/core/error.hpp>
+#include <gbrl/io/durable_file.hpp>
 #include <gbrl/rl/envs/registry.hpp>
 
 #include <CLI/CLI.hpp>
@@ -178,7 +179,7 @@ int main(int argc, char** argv) {
                                   : std::filesystem::path(out);
         std::filesystem::create_directories(options.out);
         // The resolved settings, rewritten on resume so the folder states the run's current step budget.
-        std::ofstream(options.out / "config.json") << nlohmann::json(config).dump(2) << '\n';
+        gbrl::write_file_durably(options.out / "config.json", nlohmann::json(config).dump(2) + "\n");
         if (!quiet)
             std::printf("gbrl_train: %s %s, %s actor-critic, %s trees (%s), %lld steps, seed %llu -> %s\n",
                         config.env.c_str(), config.algo.c_str(), config.actor_critic.c_str(), config.learner.c_str(),

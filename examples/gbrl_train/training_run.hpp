@@ -7,6 +7,7 @@
 #include "run_options.hpp"
 
 #include <gbrl/gbrl.hpp>
+#include <gbrl/io/durable_file.hpp>
 #include <gbrl/rl/actor_critic.hpp>
 #include <gbrl/rl/distributions/categorical.hpp>
 #include <gbrl/rl/distributions/diag_gaussian.hpp>
@@ -29,8 +30,12 @@ int train_and_record(Trainer& trainer, const Env& prototype, const run_options& 
     const auto& config = trainer.config();
     const auto& out = options.out;
     progress_printer printer(config.total_steps, options.quiet);
-    std::ofstream csv(out / "progress.csv", options.resume ? std::ios::app : std::ios::trunc);
-    if (!options.resume) csv << gbrl::rl::k_progress_csv_header << '\n';
+    // The log holds exactly the rows up to the checkpoint trained from (none for a new run); rows are
+    // appended as they come, and a row cut by a kill is dropped by the next resumption's trim.
+    gbrl::rl::trim_progress_csv(out / "progress.csv", trainer.steps());
+    std::ofstream csv(out / "progress.csv", std::ios::app);
+    // A new run commits a checkpoint of its start at once, so a run killed at any moment resumes.
+    if (trainer.steps() == 0) gbrl::rl::save_checkpoint(trainer, out / "checkpoint");
     const auto start = std::chrono::steady_clock::now();
     long long next_checkpoint = config.checkpoint_interval > 0 ? trainer.steps() + config.checkpoint_interval : -1;
 
@@ -71,7 +76,7 @@ int train_and_record(Trainer& trainer, const Env& prototype, const run_options& 
             std::printf("evaluation over %d episodes (mode action): return %.2f +- %.2f, length %.1f\n",
                         evaluation.episodes, evaluation.mean_return, evaluation.std_return, evaluation.mean_length);
     }
-    std::ofstream(out / "summary.json") << summary.dump(2) << '\n';
+    gbrl::write_file_durably(out / "summary.json", summary.dump(2) + "\n");
     if (!options.quiet)
         std::printf("done: %lld steps in %.1f s (%.0f steps/s), %lld trees, mean return of the last 100 episodes "
                     "%.2f; results in %s\n",
@@ -90,10 +95,14 @@ template <class Ensemble> int run_with(const gbrl::rl::on_policy_config& config,
                 const auto settings = gbrl::rl::actor_critic_settings_for(config, prototype, dist.n_params());
                 const auto run = [&]<class ActorCritic>(std::type_identity<ActorCritic>) -> int {
                     using Trainer = gbrl::rl::on_policy_trainer<ActorCritic, Dist, Loss, Env>;
-                    Trainer trainer = options.resume
-                                          ? gbrl::rl::load_checkpoint<Trainer>(options.out / "checkpoint", config,
-                                                                               settings, dist, loss, prototype)
-                                          : Trainer(config, ActorCritic(settings), dist, loss, prototype);
+                    // A run killed before its first checkpoint committed starts again from the beginning.
+                    const bool restore = options.resume && gbrl::rl::has_checkpoint(options.out / "checkpoint");
+                    if (options.resume && !restore && !options.quiet)
+                        std::printf("gbrl_train: no checkpoint in %s yet; starting the run from the beginning\n",
+                                    (options.out / "checkpoint").string().c_str());
+                    Trainer trainer = restore ? gbrl::rl::load_checkpoint<Trainer>(options.out / "checkpoint", config,
+                                                                                   settings, dist, loss, prototype)
+                                              : Trainer(config, ActorCritic(settings), dist, loss, prototype);
                     trainer.set_total_steps(config.total_steps);
                     return train_and_record(trainer, prototype, options);
                 };

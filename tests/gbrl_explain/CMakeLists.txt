@@ -25,7 +25,7 @@ gbrl_explain_error_test(missing_run_folder "no_such_run" "cannot read no_such_ru
 gbrl_explain_error_test(missing_model_file "--model no_such.cbor --env CartPole-v1" "cannot open model file no_such.cbor")
 gbrl_explain_error_test(bad_shap_method "run-CartPole-v1 --shap exact" "--shap must be auto, path or interventional")
 gbrl_explain_error_test(bad_sample_count "run-CartPole-v1 --samples 0" "--samples must be positive")
-gbrl_explain_error_test(wrong_environment "--model run-CartPole-v1/checkpoint/model.cbor --env Acrobot-v1"
+gbrl_explain_error_test(wrong_environment "--model run-CartPole-v1/checkpoint --env Acrobot-v1"
                         "model.cbor has 3 outputs, but Acrobot-v1 with a shared actor-critic needs 4")
 set_tests_properties(gbrl_explain.error.bad_shap_method gbrl_explain.error.bad_sample_count
                      gbrl_explain.error.wrong_environment PROPERTIES FIXTURES_REQUIRED explained_CartPole-v1)

@@ -24,6 +24,16 @@ add_test(NAME gbrl_train.minigrid_a2c_short_run_and_resume
 set_tests_properties(gbrl_train.minigrid_ppo_short_run_and_resume gbrl_train.minigrid_a2c_short_run_and_resume
                      PROPERTIES TIMEOUT 300)
 
+# Checkpoints survive SIGKILL at any moment: 34 runs killed (inside checkpoint writes through the test
+# hook, and at random times), resumed, and compared with the uninterrupted run bit for bit.
+if(UNIX)
+  add_executable(gbrl_crash_consistency crash_consistency.cpp)
+  target_link_libraries(gbrl_crash_consistency PRIVATE gbrl::gbrl gbrl_warnings)
+  add_test(NAME gbrl_train.crash_consistency
+           COMMAND gbrl_crash_consistency $<TARGET_FILE:gbrl_train> ${CMAKE_CURRENT_BINARY_DIR}/crash_work)
+  set_tests_properties(gbrl_train.crash_consistency PROPERTIES TIMEOUT 600)
+endif()
+
 function(gbrl_train_error_test name args expect)
   add_test(NAME gbrl_train.error.${name}
            COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:gbrl_train> -DWORKDIR=${work} "-DARGS=${args}"

@@ -19,7 +19,7 @@ execute_process(COMMAND ${PROGRAM} --env ${ENV_ID} --algo ${ALGO} --steps ${STEP
 if(NOT status EQUAL 0)
   message(FATAL_ERROR "short training run failed with ${status}")
 endif()
-foreach(file config.json progress.csv curve.svg summary.json checkpoint/model.cbor checkpoint/trainer.cbor)
+foreach(file config.json progress.csv curve.svg summary.json checkpoint/manifest.json)
   if(NOT EXISTS ${WORKDIR}/${RUN}/${file})
     message(FATAL_ERROR "the run folder lacks ${file}")
   endif()

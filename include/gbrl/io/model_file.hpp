@@ -12,6 +12,7 @@
 #include "gbrl/io/detail/checksum.hpp"
 #include "gbrl/io/detail/json_reading.hpp"
 #include "gbrl/io/detail/settings_reading.hpp"
+#include "gbrl/io/durable_file.hpp"
 #include "gbrl/io/forest_json.hpp"
 
 #include <cstdio>
@@ -122,29 +123,17 @@ template <class Ensemble> Ensemble from_json_document(const nlohmann::json& docu
     }
 }
 
-/// Writes the model to path through a temporary file in the same folder, renamed into place, so an
-/// interrupted save never leaves a half-written model under the final name.
+/// Writes the model to path durably and atomically (durable_file.hpp: a flushed temporary file in
+/// the same folder renamed into place), so an interrupted save never leaves a half-written model
+/// under the final name, and a failed one leaves no temporary file.
 template <class Ensemble>
 void save(const Ensemble& model, const std::filesystem::path& path, file_format format = file_format::json) {
     const nlohmann::json document = to_json_document(model);
-    std::filesystem::path temporary = path;
-    temporary += ".tmp";
-    {
-        std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-        detail::require<model_file_error>(out.good(), "cannot write model file ", temporary.string());
-        if (format == file_format::json) {
-            out << document.dump();
-        } else {
-            const std::vector<std::uint8_t> bytes = nlohmann::json::to_cbor(document);
-            out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-        }
-        out.flush();
-        detail::require<model_file_error>(out.good(), "writing model file ", temporary.string(), " failed");
+    if (format == file_format::json) {
+        write_file_durably(path, document.dump());
+    } else {
+        write_file_durably(path, nlohmann::json::to_cbor(document));
     }
-    std::error_code failure;
-    std::filesystem::rename(temporary, path, failure);
-    detail::require<model_file_error>(!failure, "cannot rename ", temporary.string(), " to ", path.string(), ": ",
-                                      failure.message());
 }
 
 /// Parses file bytes as JSON (text whose first character after whitespace or a UTF-8 byte-order mark

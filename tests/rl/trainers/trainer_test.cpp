@@ -12,8 +12,12 @@
 #include <gbrl/rl/trainers/from_config.hpp>
 #include <gbrl/rl/trainers/on_policy_trainer.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
 
 namespace {
 
@@ -181,7 +185,7 @@ TEST_CASE("a checkpoint whose settings differ from the run's is rejected", "[rl]
     CHECK_THROWS_AS(gbrl::rl::load_checkpoint<trainer_type>(folder, other, settings, gbrl::rl::categorical(2),
                                                             ppo_of(config), cartpole_env{}),
                     gbrl::model_file_error);
-    std::filesystem::remove(folder / "trainer.cbor");
+    std::filesystem::remove(gbrl::rl::checkpoint_part_path(folder, "trainer.cbor"));
     CHECK_THROWS_AS(gbrl::rl::load_checkpoint<trainer_type>(folder, config, settings, gbrl::rl::categorical(2),
                                                             ppo_of(config), cartpole_env{}),
                     gbrl::model_file_error);
@@ -222,12 +226,14 @@ TEST_CASE("a damaged or mixed-up checkpoint is refused", "[rl][trainer][checkpoi
     CHECK(load(late).steps() == trainer.steps());
 
     // The model of one moment beside the trainer state of another.
-    std::filesystem::copy_file(early / "model.cbor", late / "model.cbor",
+    std::filesystem::copy_file(gbrl::rl::checkpoint_part_path(early, "model.cbor"),
+                               gbrl::rl::checkpoint_part_path(late, "model.cbor"),
                                std::filesystem::copy_options::overwrite_existing);
-    CHECK_THROWS_AS(load(late), gbrl::model_file_error);
+    CHECK_THROWS_WITH(load(late), Catch::Matchers::Contains("comes from another checkpoint"));
 
     // A flipped byte in the trainer state.
-    std::fstream file(early / "trainer.cbor", std::ios::in | std::ios::out | std::ios::binary);
+    std::fstream file(gbrl::rl::checkpoint_part_path(early, "trainer.cbor"),
+                      std::ios::in | std::ios::out | std::ios::binary);
     file.seekg(0, std::ios::end);
     const auto size = static_cast<std::streamoff>(file.tellg());
     file.seekp(size / 2);
@@ -236,4 +242,60 @@ TEST_CASE("a damaged or mixed-up checkpoint is refused", "[rl][trainer][checkpoi
     CHECK_THROWS_AS(load(early), gbrl::model_file_error);
     std::filesystem::remove_all(early);
     std::filesystem::remove_all(late);
+}
+
+TEST_CASE("a checkpoint commits in one rename, keeps one generation and loads the layout of before",
+          "[rl][trainer][checkpoint]") {
+    const auto config = cartpole_config(2048, 1);
+    using ac = gbrl::rl::shared_actor_critic<ensemble_type>;
+    using trainer_type = gbrl::rl::on_policy_trainer<ac, gbrl::rl::categorical, gbrl::rl::ppo, cartpole_env>;
+    const auto settings = actor_critic_settings_of(config, 4, 2);
+    trainer_type trainer(config, ac(settings), gbrl::rl::categorical(2), ppo_of(config), cartpole_env{});
+    const auto folder = fresh_folder("gbrl_checkpoint_generations");
+    const auto load = [&](const std::filesystem::path& from) {
+        return gbrl::rl::load_checkpoint<trainer_type>(from, config, settings, gbrl::rl::categorical(2), ppo_of(config),
+                                                       cartpole_env{});
+    };
+    CHECK_FALSE(gbrl::rl::has_checkpoint(folder));
+    CHECK_THROWS_WITH(load(folder), Catch::Matchers::Contains("no checkpoint in"));
+    trainer.train_until(512);
+    gbrl::rl::save_checkpoint(trainer, folder);
+    // A save that died before its commit left a generation folder and a temporary manifest behind.
+    std::filesystem::create_directories(folder / "generation-000099");
+    std::ofstream(folder / "generation-000099" / "model.cbor") << "half written";
+    std::ofstream(folder / "manifest.json.tmp") << "{";
+    CHECK(load(folder).steps() == trainer.steps());
+    trainer.train_until(1024);
+    gbrl::rl::save_checkpoint(trainer, folder);
+    std::vector<std::string> entries;
+    for (const auto& entry : std::filesystem::directory_iterator(folder))
+        entries.push_back(entry.path().filename().string());
+    std::sort(entries.begin(), entries.end());
+    CHECK(entries == std::vector<std::string>{"generation-000002", "manifest.json"});
+    const trainer_type resumed = load(folder);
+    CHECK(resumed.steps() == trainer.steps());
+    CHECK(gbrl::to_json_document(resumed.model().ensemble()) == gbrl::to_json_document(trainer.model().ensemble()));
+
+    // The layout of before the manifest: the parts directly in the folder.
+    const auto legacy = fresh_folder("gbrl_checkpoint_legacy");
+    std::filesystem::create_directories(legacy);
+    for (const char* part : {"model.cbor", "trainer.cbor"})
+        std::filesystem::copy_file(gbrl::rl::checkpoint_part_path(folder, part), legacy / part);
+    CHECK(load(legacy).steps() == trainer.steps());
+
+    // A damaged manifest is named.
+    std::ofstream(folder / "manifest.json", std::ios::app) << " ";
+    CHECK_NOTHROW(load(folder)); // whitespace after the JSON changes nothing
+    {
+        std::string text;
+        std::ifstream in(folder / "manifest.json");
+        text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+        const auto at = text.find("\"steps\": ");
+        REQUIRE(at != std::string::npos);
+        text[at + 9] = text[at + 9] == '1' ? '2' : '1';
+        std::ofstream(folder / "manifest.json", std::ios::trunc) << text;
+    }
+    CHECK_THROWS_WITH(load(folder), Catch::Matchers::Contains("manifest is damaged"));
+    std::filesystem::remove_all(folder);
+    std::filesystem::remove_all(legacy);
 }

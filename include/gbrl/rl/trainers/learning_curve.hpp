@@ -3,13 +3,17 @@
 // (mean return of the last 100 episodes against environment steps) drawn without any plotting library.
 
 #include "gbrl/core/error.hpp"
+#include "gbrl/io/durable_file.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace gbrl::rl {
@@ -42,6 +46,26 @@ inline std::string to_csv_row(const progress_record& r) {
     return line;
 }
 
+/// Cuts a progress log back to the rows of a restored checkpoint: keeps the header and the complete
+/// rows whose steps are at most `steps`, and rewrites the file durably. A run killed after its last
+/// checkpoint logged rows (perhaps half of one) that its resumption will log again.
+inline void trim_progress_csv(const std::filesystem::path& path, long long steps) {
+    std::string kept = std::string(k_progress_csv_header) + "\n";
+    if (std::filesystem::exists(path)) {
+        std::ifstream in(path);
+        std::string line;
+        const auto fields = std::count(std::string_view(k_progress_csv_header).begin(),
+                                       std::string_view(k_progress_csv_header).end(), ',');
+        while (std::getline(in, line)) {
+            if (line == k_progress_csv_header || std::count(line.begin(), line.end(), ',') != fields) continue;
+            char* end = nullptr;
+            const long long row_steps = std::strtoll(line.c_str(), &end, 10);
+            if (end != line.c_str() && *end == ',' && row_steps <= steps && in.good()) kept += line + "\n";
+        }
+    }
+    write_file_durably(path, kept);
+}
+
 /// Writes an SVG line chart of mean return against steps.
 inline void write_learning_curve_svg(const std::filesystem::path& path, const std::vector<progress_record>& records,
                                      const std::string& title) {
@@ -65,8 +89,7 @@ inline void write_learning_curve_svg(const std::filesystem::path& path, const st
         return k_height - k_bottom - (k_height - k_top - k_bottom) * (y - y_min) / (y_max - y_min);
     };
 
-    std::ofstream out(path);
-    detail::require(out.good(), "cannot write ", path.string());
+    std::ostringstream out;
     out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << k_width << "\" height=\"" << k_height
         << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
     out << "<text x=\"" << k_width / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">" << title
@@ -87,6 +110,7 @@ inline void write_learning_curve_svg(const std::filesystem::path& path, const st
     out << "<polyline fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"2\" points=\"";
     for (const auto& [x, y] : points) out << sx(x) << ',' << sy(y) << ' ';
     out << "\"/>\n</svg>\n";
+    write_file_durably(path, out.str()); // a kill never leaves half a picture
 }
 
 } // namespace gbrl::rl
