@@ -4,6 +4,7 @@
 
 #include "gbrl/gbrl.hpp"
 
+#include "gbrl/explain/feature_importance.hpp"
 #include "gbrl/explain/interventional_shap.hpp"
 #include "gbrl/explain/path_dependent_shap.hpp"
 #include "gbrl/explain/shap_values.hpp"
