@@ -161,7 +161,7 @@ int main(int argc, char** argv) {
         if (resume) {
             gbrl::detail::require(!out.empty(), "--resume needs --out, the run folder to continue");
             gbrl::detail::require(app.count("--env") == 0 && app.count("--algo") == 0 && config_path.empty() &&
-                                      seed < 0 && overrides.empty(),
+                                      app.count("--seed") == 0 && overrides.empty(),
                                   "--resume continues a run with its own settings; only --steps, --eval-episodes "
                                   "and --quiet may be given with it");
             json = read_json_file((std::filesystem::path(out) / "config.json").string());
@@ -169,9 +169,15 @@ int main(int argc, char** argv) {
             json = config_path.empty() ? builtin_config(env, algo) : read_json_file(config_path);
         }
         for (const auto& assignment : overrides) apply_override(json, assignment);
-        if (seed >= 0) json["seed"] = seed;
-        if (steps > 0) json["total_steps"] = steps;
-        gbrl::detail::require(steps >= 0, "--steps must be positive, got ", steps);
+        // Given options are used as given, never clamped or taken for "not given".
+        if (app.count("--seed") > 0) {
+            gbrl::detail::require(seed >= 0, "--seed must be a non-negative integer, got ", seed);
+            json["seed"] = seed;
+        }
+        if (app.count("--steps") > 0) {
+            gbrl::detail::require(steps > 0, "--steps must be positive, got ", steps);
+            json["total_steps"] = steps;
+        }
         const gbrl::rl::on_policy_config config = to_config(json);
 
         options.out = out.empty() ? std::filesystem::path("runs") /

@@ -20,6 +20,8 @@ struct on_policy_config {
     std::string criterion = "cosine";    ///< cosine | l2
     int max_depth = 4;
     int n_bins = 250;
+    static constexpr int k_max_n_envs = 65536;
+    static constexpr long long k_max_rollout_steps = 1LL << 24;
     int n_envs = 8;
     int n_steps = 128;
     int batch_size = 64; ///< PPO minibatch; A2C always uses the whole rollout
@@ -64,6 +66,12 @@ struct on_policy_config {
                         criterion, "\"");
         positive("n_envs", n_envs);
         positive("n_steps", n_steps);
+        // A rollout is held in memory several times over (observations, outputs, gradients): cap it where
+        // a typo (n_envs=1e9) would otherwise end in a bare std::bad_alloc.
+        detail::require(n_envs <= k_max_n_envs, "setting n_envs must be at most ", k_max_n_envs, ", got ", n_envs);
+        detail::require(static_cast<long long>(n_envs) * n_steps <= k_max_rollout_steps, "setting n_envs x n_steps (",
+                        static_cast<long long>(n_envs) * n_steps, ") must be at most ", k_max_rollout_steps,
+                        " steps per rollout");
         positive("batch_size", batch_size);
         positive("n_epochs", n_epochs);
         positive("total_steps", static_cast<double>(total_steps));
@@ -80,7 +88,7 @@ struct on_policy_config {
         detail::require(std::isfinite(log_std_init), "setting log_std_init must be finite, got ", log_std_init);
         non_negative("log_std_lr", log_std_lr);
         non_negative("log_std_lr_final", log_std_lr_final);
-        detail::require(n_threads >= 0, "setting n_threads must be >= 0, got ", n_threads);
+        detail::require(n_threads >= 0 && n_threads <= 1024, "setting n_threads must be in [0, 1024], got ", n_threads);
         positive("log_interval_seconds", log_interval_seconds);
         non_negative("checkpoint_interval", static_cast<double>(checkpoint_interval));
         detail::require(max_depth >= 1 && max_depth <= k_max_tree_depth, "setting max_depth must be in [1, ",
