@@ -41,3 +41,10 @@ endif()
 add_executable(gbrl_bench_c_export c_export_bench.cpp)
 target_link_libraries(gbrl_bench_c_export PRIVATE gbrl::gbrl gbrl_warnings CLI11::CLI11 ${CMAKE_DL_LIBS})
 target_compile_definitions(gbrl_bench_c_export PRIVATE GBRL_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Threads on a busy machine (issue 16, part 7): fit, predict and PPO with 1 and 2 threads, idle and
+# beside a load generator the program starts and stops itself (docs/benchmarks.md).
+if(UNIX)
+  add_executable(gbrl_bench_under_load under_load.cpp)
+  target_link_libraries(gbrl_bench_under_load PRIVATE gbrl::gbrl gbrl_warnings)
+endif()
