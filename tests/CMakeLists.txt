@@ -3,6 +3,9 @@ include(Catch)
 
 add_library(gbrl_test_main OBJECT test_main.cpp)
 target_link_libraries(gbrl_test_main PUBLIC Catch2::Catch2)
+# The main must see the tests' standard: Catch2 declares StringMaker<std::string_view> only under
+# C++17 or later, so a main compiled in the compiler's default (C++14 for Clang 14) leaves it undefined.
+target_compile_features(gbrl_test_main PUBLIC cxx_std_20)
 
 file(GLOB_RECURSE GBRL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cpp)
 add_executable(gbrl_tests ${GBRL_TEST_SOURCES})

@@ -301,7 +301,10 @@ Trainer load_checkpoint(const std::filesystem::path& folder, const on_policy_con
         if (legacy) return {read_file_bytes(folder / name), folder / name};
         return detail::read_verified_part(manifest, name);
     };
-    const auto [bytes, path] = read("trainer.cbor");
+    // Not a structured binding: the lambda below uses path, and Clang before 16 cannot capture one.
+    const auto trainer_part = read("trainer.cbor");
+    const std::vector<std::uint8_t>& bytes = trainer_part.first;
+    const std::filesystem::path& path = trainer_part.second;
     try {
         const nlohmann::json document =
             detail::parse_bounded(bytes, detail::encoding::cbor, detail::concat("checkpoint ", path.string()));
