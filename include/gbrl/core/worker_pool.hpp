@@ -77,16 +77,8 @@ class worker_pool {
 
         take_chunks();
         // Close it (odd epoch): no worker joins any more; wait for those that did.
-        std::uint64_t s = state_.fetch_add(k_epoch_step, std::memory_order_acq_rel) + k_epoch_step;
-        for (int spin = 0; (s & k_active_mask) != 0; ++spin) {
-            if (spin < k_pool_spin) {
-                cpu_relax();
-                s = state_.load(std::memory_order_acquire);
-            } else {
-                state_.wait(s, std::memory_order_acquire);
-                s = state_.load(std::memory_order_acquire);
-            }
-        }
+        state_.fetch_add(k_epoch_step, std::memory_order_acq_rel);
+        wait_until([](std::uint64_t s) { return (s & k_active_mask) == 0; });
         if (job_.failure) std::rethrow_exception(job_.failure);
         return true;
     }
@@ -132,19 +124,23 @@ class worker_pool {
         }
     }
 
+    /// The state once done(state) holds: spins k_pool_spin pauses, then sleeps on the futex.
+    template <class Done> std::uint64_t wait_until(Done done) {
+        std::uint64_t s = state_.load(std::memory_order_acquire);
+        for (int spin = 0; !done(s); ++spin) {
+            if (spin < k_pool_spin)
+                cpu_relax();
+            else
+                state_.wait(s, std::memory_order_acquire);
+            s = state_.load(std::memory_order_acquire);
+        }
+        return s;
+    }
+
     void work(int index) {
         std::uint64_t seen = state_.load(std::memory_order_acquire) >> 32;
         for (;;) {
-            std::uint64_t s = state_.load(std::memory_order_acquire);
-            for (int spin = 0; (s >> 32) == seen; ++spin) {
-                if (spin < k_pool_spin) {
-                    cpu_relax();
-                    s = state_.load(std::memory_order_acquire);
-                } else {
-                    state_.wait(s, std::memory_order_acquire);
-                    s = state_.load(std::memory_order_acquire);
-                }
-            }
+            std::uint64_t s = wait_until([seen](std::uint64_t now) { return (now >> 32) != seen; });
             if (stopping_.load(std::memory_order_relaxed)) return;
             seen = s >> 32;
             if ((seen & 1) != 0 || index >= wanted_.load(std::memory_order_relaxed)) continue; // closed, or not needed

@@ -75,13 +75,17 @@ inline void write_and_sync(const std::filesystem::path& path, std::span<const st
 
 } // namespace detail
 
-/// Replaces path by bytes atomically and durably (see the top of this file). Throws model_file_error
-/// naming the file on failure, leaving the previous content of path and no temporary file behind.
-inline void write_file_durably(const std::filesystem::path& path, std::span<const std::uint8_t> bytes) {
+/// Replaces path by bytes atomically and durably (see the top of this file), calling before_rename()
+/// once the temporary file is on the disk. Throws model_file_error naming the file on failure, leaving
+/// the previous content of path and no temporary file behind.
+template <class BeforeRename>
+void replace_file_durably(const std::filesystem::path& path, std::span<const std::uint8_t> bytes,
+                          BeforeRename&& before_rename) {
     std::filesystem::path temporary = path;
     temporary += ".tmp";
     try {
         detail::write_and_sync(temporary, bytes);
+        before_rename();
         std::error_code failure;
         std::filesystem::rename(temporary, path, failure);
         detail::require<model_file_error>(!failure, "cannot rename ", temporary.string(), " to ", path.string(), ": ",
@@ -92,6 +96,10 @@ inline void write_file_durably(const std::filesystem::path& path, std::span<cons
         throw;
     }
     detail::sync_directory(path.parent_path());
+}
+
+inline void write_file_durably(const std::filesystem::path& path, std::span<const std::uint8_t> bytes) {
+    replace_file_durably(path, bytes, [] {});
 }
 
 inline void write_file_durably(const std::filesystem::path& path, std::string_view text) {

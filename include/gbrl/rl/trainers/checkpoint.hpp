@@ -264,23 +264,14 @@ template <class Trainer> void save_checkpoint(const Trainer& trainer, const std:
                                           {"trees", trainer.model().n_trees()}, {"parts", listed}};
     const std::string manifest =
         nlohmann::json({{"checksum", detail::checksum_of(manifest_body)}, {"body", manifest_body}}).dump(2) + "\n";
-    const auto path = detail::manifest_path(folder);
-    auto temporary = path;
-    temporary += ".tmp";
     try {
-        detail::write_and_sync(temporary,
-                               std::span(reinterpret_cast<const std::uint8_t*>(manifest.data()), manifest.size()));
-        detail::checkpoint_test_point(save, "manifest");
-        std::filesystem::rename(temporary, path, failure);
-        detail::require<model_file_error>(!failure, "cannot rename ", temporary.string(), " to ", path.string(), ": ",
-                                          failure.message());
+        replace_file_durably(detail::manifest_path(folder),
+                             std::span(reinterpret_cast<const std::uint8_t*>(manifest.data()), manifest.size()),
+                             [&] { detail::checkpoint_test_point(save, "manifest"); });
     } catch (...) {
-        std::error_code ignored;
-        std::filesystem::remove(temporary, ignored);
-        std::filesystem::remove_all(generation_folder, ignored);
+        std::filesystem::remove_all(generation_folder, failure);
         throw;
     }
-    detail::sync_directory(folder);
     detail::checkpoint_test_point(save, "committed");
     detail::remove_stale_checkpoint_entries(folder, name);
     detail::checkpoint_test_point(save, "cleaned");
