@@ -27,7 +27,9 @@
 #include "gbrl/explain/shap_values.hpp"
 
 #include <algorithm>
+#include <cstddef>
 #include <cstdint>
+#include <memory> // for std::align
 #include <utility>
 #include <vector>
 
@@ -219,7 +221,14 @@ GBRL_SHAP_INLINE void path_dependent_block(const Forest& forest, const feature_v
     using lanes_type = lane_doubles<Width>;
     std::vector<path_position<lanes_type>> paths(static_cast<std::size_t>((max_depth + 2) * (max_depth + 2)));
     std::vector<pending_child<node_id, lanes_type>> pending(static_cast<std::size_t>(max_depth + 2));
-    std::vector<double> lanes(static_cast<std::size_t>(groups * per_row * k_shap_lanes), 0.0);
+    // The walks use these doubles as lanes_type, aligned to alignof(lanes_type) (64 bytes for
+    // AVX-512); a vector of doubles is aligned to 16 only (UBSan: misaligned lane access).
+    const auto n_lane_values = static_cast<std::size_t>(groups * per_row * k_shap_lanes);
+    std::vector<double> lane_storage(n_lane_values + alignof(lanes_type) / sizeof(double), 0.0);
+    void* lane_start = lane_storage.data();
+    std::size_t lane_space = lane_storage.size() * sizeof(double);
+    double* const lanes =
+        static_cast<double*>(std::align(alignof(lanes_type), n_lane_values * sizeof(double), lane_start, lane_space));
     std::vector<const float*> numeric_rows(static_cast<std::size_t>(groups * k_shap_lanes));
     std::vector<const std::int32_t*> code_rows(numeric_rows.size());
     for (index_t k = 0; k < groups * k_shap_lanes; ++k) {
@@ -234,14 +243,14 @@ GBRL_SHAP_INLINE void path_dependent_block(const Forest& forest, const feature_v
         for (index_t g = 0; g < groups; ++g)
             path_dependent_walk<tree_type, lanes_type>(
                 tree, numeric_rows.data() + g * k_shap_lanes, code_rows.data() + g * k_shap_lanes, n_numeric, n_outputs,
-                max_depth, paths.data(), pending.data(), lanes.data() + g * per_row * k_shap_lanes)
+                max_depth, paths.data(), pending.data(), lanes + g * per_row * k_shap_lanes)
                 .run();
     }
     for (index_t i = first; i < last; ++i) {
         const index_t g = (i - first) / k_shap_lanes;
         const index_t lane = (i - first) % k_shap_lanes;
         for (index_t k = 0; k < per_row; ++k)
-            sums[(i - first) * per_row + k] = lanes[static_cast<std::size_t>((g * per_row + k) * k_shap_lanes + lane)];
+            sums[(i - first) * per_row + k] = lanes[(g * per_row + k) * k_shap_lanes + lane];
     }
 }
 
