@@ -8,6 +8,7 @@ option(GBRL_BUILD_TESTS "Build gbrl's tests" ${PROJECT_IS_TOP_LEVEL})
 option(GBRL_BUILD_EXAMPLES "Build gbrl's examples" ${PROJECT_IS_TOP_LEVEL})
 option(GBRL_BUILD_BENCHMARKS "Build gbrl's benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(GBRL_INSTALL "Generate gbrl's install rules" ${PROJECT_IS_TOP_LEVEL})
+option(GBRL_BUILD_FUZZERS "Build gbrl's libFuzzer targets (Clang with -fsanitize=fuzzer only)" OFF)
 option(GBRL_ENABLE_OPENMP "Use OpenMP threads where OpenMP is found" ON)
 option(GBRL_ENABLE_CUDA "Build the CUDA backend library gbrl::cuda where a CUDA compiler is found" ON)
 
@@ -77,6 +78,22 @@ if(GBRL_BUILD_TESTS)
 endif()
 if(GBRL_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+# The fuzzers need Clang's libFuzzer; elsewhere the option only says why nothing was built.
+if(GBRL_BUILD_FUZZERS)
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_FLAGS -fsanitize=fuzzer)
+  check_cxx_source_compiles([=[
+    #include <cstddef>
+    #include <cstdint>
+    extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t*, std::size_t) { return 0; }]=] GBRL_HAS_LIBFUZZER)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND GBRL_HAS_LIBFUZZER)
+    add_subdirectory(tests/fuzz)
+  else()
+    message(WARNING "gbrl: GBRL_BUILD_FUZZERS needs Clang with -fsanitize=fuzzer (libclang-rt-<version>-dev); "
+                    "the fuzzers are not built")
+  endif()
 endif()
 
 if(GBRL_INSTALL)
