@@ -14,6 +14,23 @@ target_include_directories(gbrl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gbrl_tests PRIVATE gbrl_test_main gbrl::gbrl gbrl_warnings Catch2::Catch2)
 catch_discover_tests(gbrl_tests)
 
+# Sanitizer suites (.ci/sanitize; docs/reliability.md says why these files): never built by default,
+# built in their own folders whose CMAKE_CXX_FLAGS carry -fsanitize=..., so the whole suite, too slow
+# under the sanitizers on 2 cores, is not. The address/undefined one covers loading (model files,
+# bounds, checkpoints), binning, learners, prediction, SHAP and the C export; the thread one the
+# tests that run several threads: fits and predictions at two threads, and concurrent predict().
+set(GBRL_SANITIZER_TEST_SOURCES io/model_file_test.cpp io/bounded_loading_test.cpp io/bounded_checkpoint_test.cpp
+    data/binning_test.cpp learners/categorical_scan_test.cpp boosting/prediction_test.cpp boosting/bad_input_test.cpp
+    explain/tree_shap_test.cpp export/c_export_test.cpp)
+set(GBRL_THREAD_TEST_SOURCES boosting/concurrent_predict_test.cpp learners/determinism_test.cpp boosting/prediction_test.cpp
+    explain/tree_shap_test.cpp)
+foreach(suite IN ITEMS sanitizer thread)
+  string(TOUPPER ${suite} upper)
+  add_executable(gbrl_${suite}_tests EXCLUDE_FROM_ALL ${GBRL_${upper}_TEST_SOURCES})
+  target_include_directories(gbrl_${suite}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(gbrl_${suite}_tests PRIVATE gbrl_test_main gbrl::gbrl gbrl_warnings Catch2::Catch2)
+endforeach()
+
 # Reference-data parity tests: hidden Catch cases (catch_discover_tests leaves them out, so a skip is
 # never counted as a pass), each run as one CTest entry. A missing default reference folder makes it
 # return 77, reported as skipped; a missing folder named by its variable fails it
