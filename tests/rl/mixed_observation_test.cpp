@@ -18,6 +18,7 @@
 
 #include <filesystem>
 #include <string>
+#include <type_traits>
 
 namespace {
 
@@ -201,7 +202,11 @@ TEMPLATE_TEST_CASE("PPO on mixed observations learns, and a resumed run equals a
 
     shop_trainer<TestType> first(config, TestType(settings), gbrl::rl::categorical(4), ppo, shop{});
     first.train_until(config.total_steps / 2);
-    const auto folder = std::filesystem::temp_directory_path() / "gbrl_mixed_checkpoint";
+    // A folder per layout: CTest runs the two template instances at the same time.
+    const auto folder =
+        std::filesystem::temp_directory_path() /
+        (std::is_same_v<TestType, gbrl::rl::shared_actor_critic<ensemble_type>> ? "gbrl_mixed_checkpoint_shared"
+                                                                                : "gbrl_mixed_checkpoint_separate");
     std::filesystem::remove_all(folder);
     gbrl::rl::save_checkpoint(first, folder);
     auto resumed = gbrl::rl::load_checkpoint<shop_trainer<TestType>>(folder, config, settings, gbrl::rl::categorical(4),
