@@ -65,10 +65,8 @@ model_source from_run_folder(const fs::path& run) {
 model_source from_model_file(fs::path file, const std::string& env, bool value_output) {
     if (fs::is_directory(file)) // a checkpoint folder: its current model
         file = gbrl::rl::checkpoint_part_path(file, value_output ? "model.cbor" : "policy.cbor");
-    std::ifstream in(file, std::ios::binary);
-    gbrl::detail::require<gbrl::model_file_error>(in.good(), "cannot open model file ", file.string());
-    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const nlohmann::json document = gbrl::parse_model_bytes(bytes);
+    gbrl::detail::require<gbrl::model_file_error>(fs::is_regular_file(file), "cannot open model file ", file.string());
+    const nlohmann::json document = gbrl::parse_model_bytes(gbrl::read_file_bytes(file));
     model_source source;
     try {
         source.learner = document.at("model").at("learner").get<std::string>();

@@ -21,7 +21,6 @@ struct rollout_data {
     std::vector<double> returns;            ///< per episode
     std::vector<std::string> feature_names; ///< numeric columns, then categorical
     std::vector<std::string> action_names;  ///< per policy output
-    bool discrete = true;
 };
 
 /// Runs `episodes` episodes from seeds seed, seed + 1, ... keeping at most max_samples observations,
@@ -36,7 +35,6 @@ rollout_data roll_out(const Env& prototype, const Ensemble& model, int episodes,
     std::vector<float> all_numeric;
     std::vector<std::int32_t> all_codes;
     rollout_data out;
-    out.discrete = gbrl::has_discrete_actions<Env>;
     out.feature_names = gbrl::observation_names_of(prototype);
     for (const auto& column : gbrl::categorical_space_of(prototype).columns) out.feature_names.push_back(column.name);
     out.action_names = gbrl::action_names_of(prototype);

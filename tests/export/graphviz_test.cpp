@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "support/test_support.hpp"
+#include "support/version_one_model.hpp"
 
 namespace {
 
@@ -68,11 +69,7 @@ index_t expected_nodes(const gbrl::greedy_forest& forest, index_t t) {
 index_t expected_nodes(const gbrl::oblivious_forest& forest, index_t t) { return (index_t{2} << forest.depth(t)) - 1; }
 
 template <class Ensemble> Ensemble without_statistics(const Ensemble& model) {
-    nlohmann::json old = gbrl::to_json_document(model);
-    old["version"] = 1;
-    for (const char* field : {"covers", "gains", "leaf_covers", "level_gains"}) old["model"]["forest"].erase(field);
-    old["checksum"] = gbrl::detail::checksum_of(old["model"]);
-    return gbrl::from_json_document<Ensemble>(old);
+    return gbrl::from_json_document<Ensemble>(gbrl_test::version_one_document(model));
 }
 
 } // namespace

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "support/test_support.hpp"
+#include "support/version_one_model.hpp"
 
 namespace {
 
@@ -154,11 +155,7 @@ TEMPLATE_LIST_TEST_CASE("growth statistics survive a save and load, and version 
     }
 
     // The same model as a version 1 file: the statistics' fields did not exist.
-    nlohmann::json old = document;
-    old["version"] = 1;
-    for (const char* field : {"covers", "gains", "leaf_covers", "level_gains"}) old["model"]["forest"].erase(field);
-    old["checksum"] = gbrl::detail::checksum_of(old["model"]);
-    TestType from_old = gbrl::from_json_document<TestType>(old);
+    TestType from_old = gbrl::from_json_document<TestType>(gbrl_test::version_one_document(model));
     const batch test = random_batch(random, 100);
     CHECK(gbrl_test::n_different(from_old.predict(test.numeric, test.strings),
                                  model.predict(test.numeric, test.strings)) == 0);
