@@ -22,7 +22,7 @@ catch_discover_tests(gbrl_tests)
 set(GBRL_SANITIZER_TEST_SOURCES io/model_file_test.cpp io/bounded_loading_test.cpp io/bounded_checkpoint_test.cpp
     data/binning_test.cpp learners/categorical_scan_test.cpp boosting/prediction_test.cpp boosting/bad_input_test.cpp
     explain/tree_shap_test.cpp export/c_export_test.cpp)
-set(GBRL_THREAD_TEST_SOURCES boosting/concurrent_predict_test.cpp learners/determinism_test.cpp boosting/prediction_test.cpp
+set(GBRL_THREAD_TEST_SOURCES core/worker_pool_test.cpp boosting/concurrent_predict_test.cpp learners/determinism_test.cpp boosting/prediction_test.cpp
     explain/tree_shap_test.cpp)
 foreach(suite IN ITEMS sanitizer thread)
   string(TOUPPER ${suite} upper)

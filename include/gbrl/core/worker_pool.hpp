@@ -12,7 +12,8 @@
 //
 // One loop runs on the pool at a time: a parallel_for called while another holds the pool (from
 // another thread of the program, or nested inside a loop's body) runs serially in its caller, which
-// also makes concurrent callers safe. A forked child inherits no workers and runs loops alone.
+// also makes concurrent callers safe. A forked child inherits none of the parent's threads: its pool
+// is marked orphaned at the fork, runs every loop in its caller and never joins threads it lacks.
 
 #include "gbrl/core/config.hpp"
 
@@ -24,6 +25,11 @@
 #include <mutex>
 #include <thread>
 #include <vector>
+
+#if defined(__unix__) || defined(__APPLE__)
+#include <pthread.h>
+#define GBRL_POOL_HAS_ATFORK 1
+#endif
 
 namespace gbrl::detail {
 
@@ -39,14 +45,33 @@ inline void cpu_relax() {
 
 class worker_pool {
   public:
+    /// The process's pool, behind every parallel_for.
     static worker_pool& instance() {
         static worker_pool pool;
         return pool;
     }
 
+    /// A pool of its own (tests create and destroy pools; the library uses instance()).
+    worker_pool() {
+#if defined(GBRL_POOL_HAS_ATFORK)
+        static const bool registered = [] {
+            pthread_atfork(nullptr, nullptr, [] { orphan_all_after_fork(); });
+            return true;
+        }();
+        (void)registered;
+#endif
+        const std::lock_guard lock(live_pools_lock());
+        live_pools().push_back(this);
+    }
+
     worker_pool(const worker_pool&) = delete;
     worker_pool& operator=(const worker_pool&) = delete;
     ~worker_pool() {
+        {
+            const std::lock_guard lock(live_pools_lock());
+            std::erase(live_pools(), this);
+        }
+        if (orphaned_) return; // a forked child: the workers are the parent's, not ours to join
         {
             const std::lock_guard lock(busy_);
             stopping_.store(true, std::memory_order_relaxed);
@@ -59,6 +84,7 @@ class worker_pool {
     /// Runs body(i) for i in [begin, end) on the caller and up to threads - 1 workers; returns false,
     /// having run nothing, when the pool is taken (the caller then runs the loop itself).
     template <class Body> bool run(index_t begin, index_t end, int threads, Body& body) {
+        if (orphaned_) return false;
         std::unique_lock lock(busy_, std::try_to_lock);
         if (!lock.owns_lock()) return false;
         start_workers(threads - 1);
@@ -99,12 +125,36 @@ class worker_pool {
         std::mutex failure_lock;
     };
 
-    worker_pool() = default;
+    static std::vector<worker_pool*>& live_pools() {
+        static std::vector<worker_pool*> pools;
+        return pools;
+    }
+    static std::mutex& live_pools_lock() {
+        static std::mutex lock;
+        return lock;
+    }
 
+    /// Runs in a forked child, whose only thread is the one that called fork(): every pool's workers
+    /// (and perhaps its busy_ lock, held by a parent thread mid-loop) stayed in the parent. The
+    /// thread objects are leaked on purpose: joining or destroying them would wait for, or abort on,
+    /// threads that do not exist here. (The child's copy of live_pools_lock is free unless fork()
+    /// came from inside a pool's constructor or destructor on another thread.)
+    static void orphan_all_after_fork() {
+        for (worker_pool* pool : live_pools()) {
+            pool->orphaned_ = true;
+            new std::vector<std::thread>(std::move(pool->workers_)); // NOLINT: never to be joined
+        }
+    }
+
+    /// Starts workers up to `count`, called under busy_ before a job opens. Each worker is told the
+    /// epoch it starts from: a thread the scheduler first runs much later (a busy machine, or the
+    /// program already exiting) must still see every later epoch change, the destructor's included,
+    /// rather than take the current epoch for one it has seen and sleep through it.
     void start_workers(int count) {
+        const std::uint64_t epoch = state_.load(std::memory_order_relaxed) >> 32;
         while (static_cast<int>(workers_.size()) < count) {
             const int index = static_cast<int>(workers_.size());
-            workers_.emplace_back([this, index] { work(index); });
+            workers_.emplace_back([this, index, epoch] { work(index, epoch); });
         }
     }
 
@@ -137,8 +187,7 @@ class worker_pool {
         return s;
     }
 
-    void work(int index) {
-        std::uint64_t seen = state_.load(std::memory_order_acquire) >> 32;
+    void work(int index, std::uint64_t seen) {
         for (;;) {
             std::uint64_t s = wait_until([seen](std::uint64_t now) { return (now >> 32) != seen; });
             if (stopping_.load(std::memory_order_relaxed)) return;
@@ -159,6 +208,7 @@ class worker_pool {
     std::atomic<std::uint64_t> state_{k_epoch_step}; // epoch 1: closed
     std::atomic<int> wanted_{0};
     std::atomic<bool> stopping_{false};
+    bool orphaned_ = false; ///< set in a forked child (orphan_all_after_fork)
     job job_;
 };
 
