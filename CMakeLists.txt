@@ -10,7 +10,10 @@ option(GBRL_BUILD_BENCHMARKS "Build gbrl's benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(GBRL_INSTALL "Generate gbrl's install rules" ${PROJECT_IS_TOP_LEVEL})
 option(GBRL_BUILD_FUZZERS "Build gbrl's libFuzzer targets (Clang with -fsanitize=fuzzer only)" OFF)
 option(GBRL_ENABLE_OPENMP "Use OpenMP threads where OpenMP is found" ON)
-option(GBRL_ENABLE_CUDA "Build the CUDA backend library gbrl::cuda where a CUDA compiler is found" ON)
+# Off where gbrl is a subproject: a consumer's configure should not look for, and compile with, nvcc
+# unless it asks for the cuda backend.
+option(GBRL_ENABLE_CUDA "Build the CUDA backend library gbrl::cuda where a CUDA compiler is found"
+       ${PROJECT_IS_TOP_LEVEL})
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.11 REQUIRED)
@@ -21,6 +24,11 @@ target_compile_features(gbrl INTERFACE cxx_std_20)
 target_include_directories(gbrl INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(gbrl INTERFACE Eigen3::Eigen nlohmann_json::nlohmann_json)
+# No fused multiply-adds in anything compiled against gbrl: a consumer building with -march=haswell
+# (or any FMA target) would otherwise let the compiler fuse a * b + c in the split scores, leaf means
+# and predictions, and its trees would differ from the GPU's (built with --fmad=false) and from a
+# build for another processor. Intrinsics that ask for an FMA still get one.
+target_compile_options(gbrl INTERFACE $<$<AND:$<COMPILE_LANGUAGE:CXX>,$<CXX_COMPILER_ID:GNU,Clang,AppleClang>>:-ffp-contract=off>)
 
 set(GBRL_USES_OPENMP OFF)
 if(GBRL_ENABLE_OPENMP)

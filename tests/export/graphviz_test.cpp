@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "support/temporary_folder.hpp"
 #include "support/test_support.hpp"
 #include "support/version_one_model.hpp"
 
@@ -196,7 +197,7 @@ TEST_CASE("dot renders the drawings without errors", "[.dot_render]") {
     }
     const auto greedy = drawn_model<gbrl::ensemble<gbrl::greedy<gbrl::l2>>>(3);
     const auto oblivious = drawn_model<gbrl::ensemble<gbrl::oblivious<gbrl::cosine>>>(3);
-    const auto folder = std::filesystem::temp_directory_path() / "gbrl-graphviz-test";
+    const auto folder = gbrl_test::unique_temp_path("gbrl-graphviz-test");
     std::filesystem::create_directories(folder);
     const std::vector<std::pair<std::string, std::string>> drawings{
         {"greedy", gbrl::trees_to_dot(greedy, {0, 3})},

@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "support/temporary_folder.hpp"
+
 namespace {
 
 using Catch::Contains;
@@ -96,7 +98,7 @@ TEST_CASE("checkpoint files nested too deep or with duplicate keys fail with mod
     trainer_type trainer(config, actor_critic(settings), gbrl::rl::categorical(2), gbrl::rl::ppo_of(config),
                          cartpole_env{});
     trainer.train();
-    const auto root = std::filesystem::temp_directory_path() / "gbrl-bounded-checkpoint-test";
+    const auto root = gbrl_test::unique_temp_path("gbrl-bounded-checkpoint-test");
     std::filesystem::remove_all(root);
     const auto saved = root / "saved";
     gbrl::rl::save_checkpoint(trainer, saved);

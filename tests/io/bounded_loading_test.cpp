@@ -6,7 +6,6 @@
 #include <gbrl/gbrl.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <climits>
 #include <cstdint>
 #include <filesystem>
@@ -22,6 +21,7 @@
 #include <sys/resource.h>
 #endif
 
+#include "support/temporary_folder.hpp"
 #include "support/test_support.hpp"
 
 namespace {
@@ -35,28 +35,7 @@ using greedy_l2 = gbrl::ensemble<gbrl::greedy<gbrl::l2>>;
 using oblivious_cosine = gbrl::ensemble<gbrl::oblivious<gbrl::cosine>>;
 using bytes_t = std::vector<std::uint8_t>;
 
-/// A folder of its own under the system's temporary folder, removed with everything in it.
-class temporary_folder {
-  public:
-    temporary_folder() {
-        static int counter = 0;
-        const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-        path_ = std::filesystem::temp_directory_path() /
-                (label("gbrl-bounded-loading-test-", static_cast<std::uint64_t>(stamp)) +
-                 label("-", static_cast<std::uint64_t>(++counter)));
-        std::filesystem::create_directories(path_);
-    }
-    ~temporary_folder() {
-        std::error_code ignored;
-        std::filesystem::remove_all(path_, ignored);
-    }
-    temporary_folder(const temporary_folder&) = delete;
-    temporary_folder& operator=(const temporary_folder&) = delete;
-    [[nodiscard]] std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
-  private:
-    std::filesystem::path path_;
-};
+using gbrl_test::temporary_folder;
 
 bytes_t read_bytes(const std::filesystem::path& path) {
     std::ifstream in(path, std::ios::binary);

@@ -4,7 +4,6 @@
 #include <catch2/catch.hpp>
 #include <gbrl/gbrl.hpp>
 
-#include <chrono>
 #include <climits>
 #include <cstdint>
 #include <filesystem>
@@ -17,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "support/temporary_folder.hpp"
 #include "support/test_support.hpp"
 
 namespace {
@@ -30,29 +30,7 @@ using greedy_cosine = gbrl::ensemble<gbrl::greedy<gbrl::cosine>>;
 using greedy_l2_uniform = gbrl::ensemble<gbrl::greedy<gbrl::l2>, gbrl::uniform>;
 using oblivious_cosine = gbrl::ensemble<gbrl::oblivious<gbrl::cosine>>;
 
-/// A folder of its own under the system's temporary folder, removed with everything in it.
-class temporary_folder {
-  public:
-    temporary_folder() {
-        static int counter = 0;
-        const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-        std::string name = label("gbrl-model-file-test-", static_cast<std::uint64_t>(stamp));
-        name += label("-", static_cast<std::uint64_t>(++counter));
-        path_ = std::filesystem::temp_directory_path() / name;
-        std::filesystem::create_directories(path_);
-    }
-    ~temporary_folder() {
-        std::error_code ignored;
-        std::filesystem::remove_all(path_, ignored);
-    }
-    temporary_folder(const temporary_folder&) = delete;
-    temporary_folder& operator=(const temporary_folder&) = delete;
-    [[nodiscard]] std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-    [[nodiscard]] const std::filesystem::path& path() const { return path_; }
-
-  private:
-    std::filesystem::path path_;
-};
+using gbrl_test::temporary_folder;
 
 std::vector<std::uint8_t> read_bytes(const std::filesystem::path& path) {
     std::ifstream in(path, std::ios::binary);

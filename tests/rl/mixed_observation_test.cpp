@@ -20,6 +20,8 @@
 #include <string>
 #include <type_traits>
 
+#include "support/temporary_folder.hpp"
+
 namespace {
 
 using inventory_example::inventory;
@@ -202,11 +204,8 @@ TEMPLATE_TEST_CASE("PPO on mixed observations learns, and a resumed run equals a
 
     shop_trainer<TestType> first(config, TestType(settings), gbrl::rl::categorical(4), ppo, shop{});
     first.train_until(config.total_steps / 2);
-    // A folder per layout: CTest runs the two template instances at the same time.
-    const auto folder =
-        std::filesystem::temp_directory_path() /
-        (std::is_same_v<TestType, gbrl::rl::shared_actor_critic<ensemble_type>> ? "gbrl_mixed_checkpoint_shared"
-                                                                                : "gbrl_mixed_checkpoint_separate");
+    // A folder of this process's own: CTest runs the two template instances at the same time.
+    const auto folder = gbrl_test::unique_temp_path("gbrl_mixed_checkpoint");
     std::filesystem::remove_all(folder);
     gbrl::rl::save_checkpoint(first, folder);
     auto resumed = gbrl::rl::load_checkpoint<shop_trainer<TestType>>(folder, config, settings, gbrl::rl::categorical(4),
@@ -255,7 +254,7 @@ TEST_CASE("PPO on MiniGrid resumes from a portable checkpoint exactly", "[rl][mi
 
     trainer_type first(config, ac(settings), gbrl::rl::categorical(7), ppo, prototype);
     first.train_until(config.total_steps / 2);
-    const auto folder = std::filesystem::temp_directory_path() / "gbrl_minigrid_checkpoint";
+    const auto folder = gbrl_test::unique_temp_path("gbrl_minigrid_checkpoint");
     std::filesystem::remove_all(folder);
     gbrl::rl::save_checkpoint(first, folder);
     auto resumed =

@@ -67,6 +67,7 @@ namespace cuda_detail {
 /// True only where gbrl::cuda is linked; dependent on T so that the check fires where a template
 /// of the backend is used, not where this header is included.
 template <class T> inline constexpr bool k_library_linked = GBRL_CUDA_LIBRARY_LINKED;
+#undef GBRL_CUDA_LIBRARY_LINKED
 
 #define GBRL_CUDA_LINK_MESSAGE                                                                                         \
     "gbrl's cuda backend is defined in the gbrl::cuda library: link it "                                               \
@@ -386,3 +387,5 @@ struct cuda {
 static_assert(backend<cuda>);
 
 } // namespace gbrl
+
+#undef GBRL_CUDA_LINK_MESSAGE

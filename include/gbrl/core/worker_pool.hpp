@@ -213,3 +213,5 @@ class worker_pool {
 };
 
 } // namespace gbrl::detail
+
+#undef GBRL_POOL_HAS_ATFORK

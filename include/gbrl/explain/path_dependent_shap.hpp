@@ -364,3 +364,9 @@ shap_values path_dependent_shap(const Model& model, const matrix_cref& numeric, 
 }
 
 } // namespace gbrl
+
+// The helper macros of detail/shap_isa.hpp end here (GBRL_SHAP_HAS_TARGETS, a setting a user may
+// define, stays).
+#undef GBRL_SHAP_INLINE
+#undef GBRL_SHAP_TARGET_AVX2
+#undef GBRL_SHAP_TARGET_AVX512

@@ -118,3 +118,5 @@ inline std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& pa
 }
 
 } // namespace gbrl
+
+#undef GBRL_HAS_POSIX_FILES

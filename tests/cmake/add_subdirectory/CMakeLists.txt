@@ -10,8 +10,8 @@ endif()
 add_subdirectory("${GBRL_SOURCE_DIR}" "${CMAKE_CURRENT_BINARY_DIR}/gbrl")
 
 # gbrl is not the top-level project here, so its tests, examples, benchmarks and install rules
-# must default to off (STYLE.md, CMake).
-foreach(option IN ITEMS GBRL_BUILD_TESTS GBRL_BUILD_EXAMPLES GBRL_BUILD_BENCHMARKS GBRL_INSTALL)
+# must default to off, and so must the CUDA library (a consumer asks for it).
+foreach(option IN ITEMS GBRL_BUILD_TESTS GBRL_BUILD_EXAMPLES GBRL_BUILD_BENCHMARKS GBRL_INSTALL GBRL_ENABLE_CUDA)
   if(${option})
     message(FATAL_ERROR "${option} is ON although gbrl is not the top-level project")
   endif()
@@ -21,6 +21,10 @@ endforeach()
 get_target_property(gbrl_options gbrl::gbrl INTERFACE_COMPILE_OPTIONS)
 if(gbrl_options AND gbrl_options MATCHES "-W|-march|-ffast-math")
   message(FATAL_ERROR "gbrl::gbrl pushes compile options into consumers: ${gbrl_options}")
+endif()
+# ... except the one that keeps results independent of the consumer's target: no fused multiply-adds.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND NOT gbrl_options MATCHES "-ffp-contract=off")
+  message(FATAL_ERROR "gbrl::gbrl does not give its consumers -ffp-contract=off: ${gbrl_options}")
 endif()
 
 # No CMAKE_CXX_STANDARD here: C++20 has to come from gbrl::gbrl's compile features.

@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include "support/temporary_folder.hpp"
+
 namespace {
 
 using ensemble_type = gbrl::ensemble<gbrl::oblivious<gbrl::cosine>>;
@@ -54,8 +56,9 @@ gbrl::rl::on_policy_config pendulum_config(long long steps) {
     return c;
 }
 
+/// A folder name of this process's own (CTest runs other test processes at the same time).
 std::filesystem::path fresh_folder(const char* name) {
-    const auto folder = std::filesystem::temp_directory_path() / name;
+    const auto folder = gbrl_test::unique_temp_path(name);
     std::filesystem::remove_all(folder);
     return folder;
 }

@@ -341,3 +341,7 @@ void predict_avx512(const Forest& forest, const feature_view& features, index_t 
 #endif // GBRL_HAS_AVX512_PREDICT
 
 } // namespace gbrl::detail
+
+#if defined(GBRL_TARGET_AVX512)
+#undef GBRL_TARGET_AVX512 // GBRL_HAS_AVX512_PREDICT stays: backend/cpu.hpp and the tests read it
+#endif
