@@ -26,7 +26,7 @@ if(GBRL_BENCH_XGBOOST)
   target_link_libraries(gbrl_bench_xgboost PRIVATE gbrl::gbrl gbrl_warnings ${GBRL_XGBOOST_LIBRARY})
 endif()
 
-# The CUDA backend against the CPU backend (issue 5), where gbrl::cuda is built.
+# The CUDA backend against the CPU backend, where gbrl::cuda is built.
 if(TARGET gbrl::cuda)
   add_executable(gbrl_bench_cuda gbrl_bench_cuda.cpp)
   target_link_libraries(gbrl_bench_cuda PRIVATE gbrl::cuda gbrl::gbrl gbrl_warnings CLI11::CLI11)
@@ -42,7 +42,7 @@ add_executable(gbrl_bench_c_export c_export_bench.cpp)
 target_link_libraries(gbrl_bench_c_export PRIVATE gbrl::gbrl gbrl_warnings CLI11::CLI11 ${CMAKE_DL_LIBS})
 target_compile_definitions(gbrl_bench_c_export PRIVATE GBRL_BENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# Threads on a busy machine (issue 16, part 7): fit, predict and PPO with 1 and 2 threads, idle and
+# Threads on a busy machine: fit, predict and PPO with 1 and 2 threads, idle and
 # beside a load generator the program starts and stops itself (docs/benchmarks.md).
 if(UNIX)
   add_executable(gbrl_bench_under_load under_load.cpp)

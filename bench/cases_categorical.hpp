@@ -1,5 +1,5 @@
 #pragma once
-// The categorical hot paths of the paper's MiniGrid domain (issue 12, part 7), on synthetic data of
+// The categorical hot paths of the paper's MiniGrid domain, on synthetic data of
 // its shape: 51 categorical features (49 view cells, whose codes are skewed so that "wall" and
 // "empty" dominate, each cell with 5 to 20 categories; the direction, 4; the mission, 12), no
 // numeric feature. PPO's shapes: a rollout of 4096 rows (16 environments x 256 steps), one

@@ -1,6 +1,6 @@
 #pragma once
-// SHAP values (issue 17): path-dependent TreeSHAP of K depth-4 trees over N samples with 4 numeric
-// features, the issue's target case being K 10,000 and N 1,000 in at most 2 s on 2 cores; and
+// SHAP values: path-dependent TreeSHAP of K depth-4 trees over N samples with 4 numeric
+// features, the target case being K 10,000 and N 1,000 in at most 2 s on 2 cores; and
 // interventional TreeSHAP against a background set. Each set of cases is timed round-robin with
 // ensemble.predict of the same trees on the same rows, and every entry carries the arithmetic
 // bound of Algorithm 2, K x N x L x D^2 (L = 2^depth leaves, D = depth), and its time per unit.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# One call on the GPU machine (issue 5): unpack the header-only dependencies carried from the
+# One call on the GPU machine: unpack the header-only dependencies carried from the
 # development machine, build the CUDA library, its tests, gbrl_train and the CUDA benchmark, run
 # the GPU tests, compute-sanitizer (memcheck, racecheck) and the benchmarks. Stages are picked by
 # the arguments: tests, sanitize, bench, profile (ncu, per kernel), ppo. Logs go to $OUT.

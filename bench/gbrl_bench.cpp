@@ -85,7 +85,7 @@ nlohmann::json case_descriptions() {
          "L2), gb_per_s = bytes / median. histogram_root: cpu::build_histogram of one node of all N samples (64 "
          "features, 256 quantile bins), ns_per_update = median / (N x 64)."},
         {"categorical",
-         "gbrl on MiniGrid-shaped data (issue 12, part 7): 51 categorical features (49 view cells of 5 to 20 codes, "
+         "gbrl on MiniGrid-shaped data: 51 categorical features (49 view cells of 5 to 20 codes, "
          "code 0 with probability 0.55 and code 1 with 0.30, the rest geometric; the direction, 4; the mission, 12), "
          "no numeric feature; a rollout of 4096 rows; oblivious cosine depth-4 trees, n_bins 250, "
          "max_categorical_candidates 0 (n_categorical x n_bins, the reference's). fit/step: ensemble.step(X, codes, "
@@ -100,7 +100,7 @@ nlohmann::json case_descriptions() {
          "predict_scalar: detail::predict_scalar on the same forests. Categorical figures carry their ratio to the "
          "numeric counterpart timed round-robin with them."},
         {"shap",
-         "gbrl (issue 17): path_dependent: gbrl::path_dependent_shap(model, X, {0, K}) of N rows of 4 standard normal "
+         "gbrl: path_dependent: gbrl::path_dependent_shap(model, X, {0, K}) of N rows of 4 standard normal "
          "features through K depth-4 trees (cosine criterion, grown by steps on 256 rows with 32 bins), every output; "
          "interventional: gbrl::interventional_shap(model, X, background, {0, K}) against B background rows. Each is "
          "timed round-robin with model.predict(X, {0, K}) (predict_timing). bound_units: Algorithm 2's K x N x L x "

@@ -1,5 +1,5 @@
 // gbrl_bench_atomics: what one level histogram of gbrl's device growth costs on this card, by the
-// type of its shared-memory sums (issue 5: "atomics over their rate").
+// type of its shared-memory sums (the CUDA backend's aim: "atomics over their rate").
 //
 //   gbrl_bench_atomics [--out atomics.json]
 //

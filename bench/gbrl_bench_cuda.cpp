@@ -1,4 +1,4 @@
-// gbrl_bench_cuda: the CUDA backend against the CPU backend on the same machine (issue 5).
+// gbrl_bench_cuda: the CUDA backend against the CPU backend on the same machine.
 //
 //   gbrl_bench_cuda --out cuda.json [--quick] [--only fit|predict|cache]
 //

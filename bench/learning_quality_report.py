@@ -11,14 +11,15 @@ import pathlib
 import statistics
 import sys
 
-TARGETS = {  # issue targets and the paper's GBRL PPO numbers (mean of the last 100 episodes)
+TARGETS = {  # the project's targets and the paper's GBRL PPO numbers (mean of the last 100 episodes)
     ("CartPole-v1", "ppo"): (475, 500.0),
     ("Acrobot-v1", "ppo"): (-95, -87.8),
     ("MountainCar-v0", "ppo"): (-120, -110.6),
     ("MountainCarContinuous-v0", "ppo"): (80, 89.4),
     ("Pendulum-v1", "ppo"): (-300, -246.9),
     ("CartPole-v1", "a2c"): (475, 500.0),
-    # MiniGrid (issue 12; the paper's Table 5, GBRL PPO): 1M steps, Fetch and FourRooms within 10M.
+    # MiniGrid (the categorical RL work; the paper's Table 5, GBRL PPO): 1M steps, Fetch and FourRooms
+    # within 10M.
     ("MiniGrid-DoorKey-5x5-v0", "ppo"): (0.95, 0.96),
     ("MiniGrid-Empty-Random-5x5-v0", "ppo"): (0.95, 0.96),
     ("MiniGrid-GoToDoor-5x5-v0", "ppo"): (0.95, 0.96),

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The speed target of issue 12: PPO on MiniGrid-DoorKey-5x5-v0 with the paper's settings
+# The speed target of the categorical RL work: PPO on MiniGrid-DoorKey-5x5-v0 with the paper's settings
 # (examples/configs/ppo_MiniGrid.json), 1M steps, timed REPEATS times; prints each run's wall time and
 # where it went (summary.json's time_breakdown), then the median.
 #

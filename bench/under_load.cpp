@@ -1,4 +1,4 @@
-// How gbrl's threads behave when the machine's cores are busy with other work (issue 16, part 7):
+// How gbrl's threads behave when the machine's cores are busy with other work:
 // one tree fit at N 2048, a predict of 2,048 rows on 1,000 trees, and a short PPO CartPole run, each
 // with 1 and with 2 threads, first on the idle machine and then beside a load generator this program
 // starts (one busy process per core) and stops itself. Reports medians and the ratio of the

@@ -94,11 +94,12 @@ template <class T> class device_buffer {
 
   private:
     /// Geometric growth: doubling while under 64 KiB, then by a sixteenth, so that the ensemble's
-    /// trees, appended a few at a time, leave at most about 6% of their buffers unused. Issue 5 asks
-    /// at most 250 bytes a depth-4 tree of 232: doubling allocated 388 at K = 100,000; this rule, in
-    /// a model of the mirror's reservations, 237 there and at most 250 from 10,000 to 300,000 trees,
-    /// for 324 reallocations (each a copy at device bandwidth) over 300,000 trees against 61; an H100
-    /// measured 241.9 at K = 100,000 with the trees appended 100 at a time (docs/cuda.md).
+    /// trees, appended a few at a time, leave at most about 6% of their buffers unused. The CUDA
+    /// backend's target is at most 250 bytes a depth-4 tree of 232: doubling allocated 388 at
+    /// K = 100,000; this rule, in a model of the mirror's reservations, 237 there and at most 250 from
+    /// 10,000 to 300,000 trees, for 324 reallocations (each a copy at device bandwidth) over 300,000
+    /// trees against 61; an H100 measured 241.9 at K = 100,000 with the trees appended 100 at a time
+    /// (docs/cuda.md).
     /// A first reservation is exact.
     [[nodiscard]] std::size_t grown_capacity(std::size_t n) const {
         constexpr std::size_t k_doubling_bytes = std::size_t{64} << 10;

@@ -32,15 +32,29 @@ foreach(suite IN ITEMS sanitizer thread)
 endforeach()
 
 # Reference-data parity tests: hidden Catch cases (catch_discover_tests leaves them out, so a skip is
-# never counted as a pass), each run as one CTest entry. A missing default reference folder makes it
-# return 77, reported as skipped; a missing folder named by its variable fails it
-# (tests/rl/envs/reference_data.hpp).
+# never counted as a pass), each run as one CTest entry. The recorded data lies in tests/data (see
+# tests/data/README.md); a missing default reference folder (tests/data/<name>, or <name> below
+# $GBRL_REFERENCE_DEFAULT_ROOT) makes it return 77, reported as skipped; a missing folder named by its
+# variable fails it (tests/rl/envs/reference_data.hpp).
 function(gbrl_add_reference_test name tag)
   add_test(NAME ${name} COMMAND gbrl_tests "[${tag}]")
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 LABELS reference TIMEOUT 600)
 endfunction()
 gbrl_add_reference_test(rl.envs.gymnasium_parity env_parity)      # GBRL_ENV_REFERENCE_DIR
 gbrl_add_reference_test(rl.envs.minigrid_parity minigrid_parity)  # GBRL_MINIGRID_REFERENCE_DIR
+# The two rules themselves: a missing default folder skips (the message and exit 77, never a pass),
+# a missing folder that the variable names fails, naming the variable.
+add_test(NAME rl.envs.reference_rule.missing_default
+         COMMAND ${CMAKE_COMMAND} -E env --unset=GBRL_ENV_REFERENCE_DIR
+                 GBRL_REFERENCE_DEFAULT_ROOT=${CMAKE_CURRENT_BINARY_DIR}/no-reference-data $<TARGET_FILE:gbrl_tests>
+                 [env_parity])
+set_tests_properties(rl.envs.reference_rule.missing_default PROPERTIES
+                     PASS_REGULAR_EXPRESSION "SKIPPED, no reference folder at .*no-reference-data" LABELS reference)
+add_test(NAME rl.envs.reference_rule.missing_named
+         COMMAND ${CMAKE_COMMAND} -E env GBRL_ENV_REFERENCE_DIR=${CMAKE_CURRENT_BINARY_DIR}/no-reference-data
+                 $<TARGET_FILE:gbrl_tests> [env_parity])
+set_tests_properties(rl.envs.reference_rule.missing_named PROPERTIES
+                     PASS_REGULAR_EXPRESSION "FAILED.*from GBRL_ENV_REFERENCE_DIR" LABELS reference)
 # The C export compiled with the system C compiler ($CC, else cc, gcc or clang on PATH) and compared with
 # the library: hidden Catch cases in one CTest entry, skipped (77) where no C compiler is found.
 add_test(NAME export.c_compiled COMMAND gbrl_tests "[c_compiled]")
@@ -57,7 +71,7 @@ add_subdirectory(cmake)
 add_subdirectory(gbrl_train)
 add_subdirectory(gbrl_explain)
 
-# --- CUDA (issue 5) ----------------------------------------------------------------------------------
+# --- CUDA backend ------------------------------------------------------------------------------------
 # The cuda backend without gbrl::cuda linked fails to build, saying what to link (needs no CUDA).
 add_library(gbrl_failtest_cuda_without_library OBJECT EXCLUDE_FROM_ALL cuda/failtest/cuda_without_library.cpp)
 add_library(gbrl_failtest_cuda_without_library_control OBJECT cuda/failtest/cuda_without_library.cpp)

@@ -1,4 +1,4 @@
-# Packaging tests (STYLE.md, CMake): gbrl used through add_subdirectory and through find_package,
+# Packaging tests: gbrl used through add_subdirectory and through find_package,
 # every public header compiling on its own, two translation units including everything linked
 # together, and concepts rejecting a wrong policy with a readable error. ctest -L packaging runs them.
 

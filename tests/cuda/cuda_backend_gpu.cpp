@@ -1,4 +1,4 @@
-// GPU tests of the cuda backend against the CPU backend (issue 5). The binary's main skips every
+// GPU tests of the cuda backend against the CPU backend. The binary's main skips every
 // test, with a message, where no CUDA device can be used (CI), and returns CTest's skip code.
 
 #include "support/test_support.hpp"

@@ -1,8 +1,9 @@
-// The standalone C export (issue 17, part 4). Cases that need no C compiler run with the others; the
+// The standalone C export. Cases that need no C compiler run with the others; the
 // ones that compile the export with the system C compiler are hidden ([.]) and run as their own CTest
 // entry (export.c_compiled in tests/CMakeLists.txt), which ends the process with 77, reported as
 // skipped, where no C compiler is found.
 
+#include "support/temporary_folder.hpp"
 #include "support/test_support.hpp"
 
 #include <catch2/catch.hpp>
@@ -96,8 +97,10 @@ int shell(const std::string& command, std::string& log, const fs::path& log_file
     return status;
 }
 
+/// <this process's own temporary folder>/<name>, empty; all of them removed when the tests exit.
 fs::path fresh_folder(const std::string& name) {
-    const fs::path folder = fs::temp_directory_path() / ("gbrl_c_export_" + name);
+    static const gbrl_test::temporary_folder root("gbrl_c_export");
+    const fs::path folder = root / name;
     fs::remove_all(folder);
     fs::create_directories(folder);
     return folder;

@@ -1,7 +1,7 @@
 // The greedy and oblivious learners against exhaustive reference learners written plainly here: no
 // histograms, every candidate of every node scored by scanning the node's samples with the literal
-// formulas of algorithm-facts.md, the validity, tie and stopping rules of learners/greedy.hpp and
-// learners/oblivious.hpp.
+// formulas of the reference implementation (split/l2.hpp, split/cosine.hpp), the validity, tie and
+// stopping rules of learners/greedy.hpp and learners/oblivious.hpp.
 
 #include <catch2/catch.hpp>
 #include <gbrl/backend/cpu.hpp>

@@ -1,5 +1,6 @@
 // The split criteria: histogram-based scores of every candidate against the formulas of
-// algorithm-facts.md evaluated straight from the samples, and the preparation of split gradients.
+// the reference implementation (split/l2.hpp, split/cosine.hpp) evaluated straight from the samples, and
+// the preparation of split gradients.
 
 #include <catch2/catch.hpp>
 #include <gbrl/backend/cpu.hpp>

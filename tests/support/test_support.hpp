@@ -83,7 +83,7 @@ inline bool fd_close(double analytic, double numeric) {
     return std::abs(analytic - numeric) <= 1e-7 * (1 + std::abs(numeric));
 }
 
-// ---- split scores straight from the samples (the formulas of algorithm-facts.md) ----
+// ---- split scores straight from the samples (the reference implementation's formulas: split/l2.hpp, cosine.hpp) ----
 
 /// The mean of the gradients g of a set of samples (zero for an empty set).
 inline std::vector<double> mean_of(const gbrl::row_matrix& g, const std::vector<std::int32_t>& samples) {

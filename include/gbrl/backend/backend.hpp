@@ -30,7 +30,7 @@ concept backend = requires(const binned_matrix& binned, const row_matrix& split_
     { B::predict(oblivious, features, tree, tree, predictions, n_threads) } -> std::same_as<void>;
 };
 
-// --- The device seam (issue 5) ---------------------------------------------------------------------
+// --- The device seam -------------------------------------------------------------------------------
 // A backend may keep per-ensemble state (cuda: the ensemble's trees mirrored on the device) by
 // declaring `template <class Forest> class state`; the ensemble then holds one, and calls the
 // backend's stateful predict(state, forest, ...) and grow<Learner, Leaf>(state, input) where the

@@ -110,7 +110,7 @@ class ensemble {
     /// Advanced: observations as a view whose storage the caller keeps alive for the call.
     index_t step(const feature_view& features, const matrix_cref& gradients) {
         validate_features(features, false, "step");
-        // Device seam (issue 5): a backend that grows this kind of tree wholly on the device (cuda:
+        // Device seam: a backend that grows this kind of tree wholly on the device (cuda:
         // oblivious and greedy trees of the device criteria and generators) bins the batch itself.
         if constexpr (requires {
                           Backend::template grows_on_device<Learner, Generator, Leaf>(features, settings_.tree,

@@ -1,5 +1,5 @@
 #pragma once
-// The cosine split score of GBRL (reference/algorithm-facts.md).
+// The cosine split score of GBRL, as the reference implementation computes it.
 
 #include "gbrl/split/criterion.hpp"
 

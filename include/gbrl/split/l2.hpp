@@ -1,5 +1,5 @@
 #pragma once
-// The L2 split score of GBRL (reference/algorithm-facts.md).
+// The L2 split score of GBRL, as the reference implementation computes it.
 
 #include "gbrl/split/criterion.hpp"
 

@@ -1,5 +1,5 @@
 // Replays Minigrid 2.3.1's recorded episodes (every *.json in $GBRL_MINIGRID_REFERENCE_DIR, by default
-// ../shared/reference/minigrid beside the checkout; the format is in shared/reference/README.md): each
+// tests/data/minigrid of this repository; the format is in tests/data/README.md): each
 // episode starts from its recorded initial_state, and every observation (image, direction, mission, the
 // 51 categorical strings), carried object, reward and both flags are compared.
 //

@@ -1,5 +1,5 @@
 // Replays Gymnasium 0.29.1's recorded trajectories (every *.json in $GBRL_ENV_REFERENCE_DIR, by default
-// ../shared/reference/envs beside the checkout; the format is in shared/reference/README.md) and
+// tests/data/envs of this repository; the format is in tests/data/README.md) and
 // compares every observation, reward and termination flag.
 //
 // The replay is hidden ([.]) and runs as its own CTest entry (rl.envs.gymnasium_parity), which reports a

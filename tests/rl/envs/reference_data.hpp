@@ -24,15 +24,15 @@ struct reference_folder {
 };
 
 /// $variable when set and not empty; else <root>/<name>, where <root> is $GBRL_REFERENCE_DEFAULT_ROOT when
-/// set (to check the missing-default rule on a machine that has the data), else ../shared/reference
-/// beside the checkout, found from this file's path (tests/rl/envs/ below the checkout) or, failing that,
-/// from the working directory.
+/// set (to check the missing-default rule on a machine that has the data), else the repository's
+/// tests/data, found from this file's path (tests/rl/envs/ below the checkout) or, failing that, as
+/// tests/data below the working directory (a run from the repository root).
 inline reference_folder find_reference_folder(const char* variable, const char* name) {
     namespace fs = std::filesystem;
     if (const char* dir = std::getenv(variable); dir != nullptr && *dir != '\0') return {dir, true};
     if (const char* root = std::getenv("GBRL_REFERENCE_DEFAULT_ROOT"); root != nullptr && *root != '\0')
         return {fs::path(root) / name, false};
-    const fs::path tail = fs::path("..") / "shared" / "reference" / name;
+    const fs::path tail = fs::path("tests") / "data" / name;
     fs::path source(__FILE__);
     if (source.is_relative()) source = fs::current_path() / source;
     const fs::path from_source = source.parent_path().parent_path().parent_path().parent_path() / tail;

@@ -1,8 +1,8 @@
 #pragma once
-// The codes of GBRL's categorical MiniGrid observation (shared/reference/algorithm-facts.md): each of the
-// 49 view cells is the string "object,color,state", then the direction and the mission. Steps produce
-// integer codes into fixed vocabularies, so no string is built or hashed per step; the strings exist once,
-// for the trainer's category dictionary, for display and for the parity test.
+// The codes of GBRL's categorical MiniGrid observation (as the reference implementation encodes it):
+// each of the 49 view cells is the string "object,color,state", then the direction and the mission.
+// Steps produce integer codes into fixed vocabularies, so no string is built or hashed per step; the
+// strings exist once, for the trainer's category dictionary, for display and for the parity test.
 
 #include "gbrl/rl/envs/minigrid/world_object.hpp"
 
