@@ -8,6 +8,8 @@
 #include <limits>
 #include <vector>
 
+#include "support/nan_env.hpp"
+
 namespace {
 
 template <class Observation>
@@ -201,4 +203,25 @@ TEST_CASE("vector_env refuses bad input before stepping any copy", "[rl][envs][v
     CHECK_THROWS_AS(boxes.step(gbrl::row_matrix::Zero(2, 2)), gbrl::value_error);
     const std::vector<std::array<float, 1>> nan_action = {{0.0f}, {std::numeric_limits<float>::quiet_NaN()}};
     CHECK_THROWS_AS(boxes.step(nan_action), gbrl::value_error);
+}
+
+TEST_CASE("vector_env names the copy, the column and the step of a non-finite observation", "[rl][envs][vector_env]") {
+    gbrl_test::nan_env bad_at_step;
+    bad_at_step.bad_seed = 11; // copy 1 of reset(10)
+    bad_at_step.bad_step = 3;
+    gbrl::vector_env<gbrl_test::nan_env> envs(3, bad_at_step);
+    envs.reset(10);
+    const std::vector<int> actions = {0, 1, 0};
+    envs.step(std::span<const int>(actions));
+    envs.step(std::span<const int>(actions));
+    CHECK_THROWS_WITH(envs.step(std::span<const int>(actions)),
+                      Catch::Contains("NaNAt-v0 (copy 1): observation component 1 is not finite") &&
+                          Catch::Contains("returned by step 3 of its episode"));
+
+    gbrl_test::nan_env bad_at_reset;
+    bad_at_reset.bad_seed = 12; // copy 2 of reset(10)
+    bad_at_reset.bad_step = 0;
+    gbrl::vector_env<gbrl_test::nan_env> from_reset(3, bad_at_reset);
+    CHECK_THROWS_WITH(from_reset.reset(10), Catch::Contains("(copy 2): observation component 1 is not finite") &&
+                                                Catch::Contains("returned by reset()"));
 }

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "support/nan_env.hpp"
 #include "support/temporary_folder.hpp"
 
 namespace {
@@ -301,4 +302,21 @@ TEST_CASE("a checkpoint commits in one rename, keeps one generation and loads th
     CHECK_THROWS_WITH(load(folder), Catch::Matchers::Contains("manifest is damaged"));
     std::filesystem::remove_all(folder);
     std::filesystem::remove_all(legacy);
+}
+
+TEST_CASE("a non-finite observation during training names the environment, the copy and the step", "[rl][trainer]") {
+    auto config = cartpole_config(4096, 0);
+    config.n_envs = 4;
+    config.n_steps = 16;
+    config.batch_size = 32;
+    gbrl_test::nan_env prototype;
+    prototype.bad_seed = 2;  // copy 2 (seed 0 + 2)
+    prototype.bad_step = 40; // in the third rollout of 16 steps
+    using ac = gbrl::rl::shared_actor_critic<ensemble_type>;
+    using trainer_type = gbrl::rl::on_policy_trainer<ac, gbrl::rl::categorical, gbrl::rl::ppo, gbrl_test::nan_env>;
+    trainer_type trainer(config, ac(actor_critic_settings_of(config, 2, 2)), gbrl::rl::categorical(2), ppo_of(config),
+                         prototype);
+    CHECK_THROWS_WITH(trainer.train(), Catch::Contains("NaNAt-v0 (copy 2): observation component 1 is not finite") &&
+                                           Catch::Contains("returned by step 40 of its episode") &&
+                                           Catch::Contains("after training step 156") && Catch::Contains("seed 0"));
 }

@@ -129,7 +129,7 @@ template <environment Env> class vector_env {
             result_.rewards(i) = r.reward;
             result_.terminated(i) = r.terminated;
             result_.truncated(i) = r.truncated;
-            encoder_.write(r.observation, result_.final_observations, result_.final_codes, i);
+            write_observation(r.observation, result_.final_observations, result_.final_codes, i, lengths_[at(i)] + 1);
             result_.observations.row(i) = result_.final_observations.row(i);
             if constexpr (k_categorical_size > 0) result_.codes.row(i) = result_.final_codes.row(i);
             returns_[at(i)] += r.reward;
@@ -257,8 +257,22 @@ template <environment Env> class vector_env {
         }
     }
 
+    /// encoder_.write, with the copy's place in its episode added to the message of an observation
+    /// that is refused (not finite, or a code outside its vocabulary): step `step` of the episode, 0
+    /// for the observation reset() returned.
+    void write_observation(const typename Env::observation_type& observation, row_matrix& numeric, code_matrix& codes,
+                           index_t i, index_t step) {
+        try {
+            encoder_.write(observation, numeric, codes, i);
+        } catch (const value_error& failure) {
+            throw value_error(step == 0
+                                  ? detail::concat(failure.what(), ", returned by reset()")
+                                  : detail::concat(failure.what(), ", returned by step ", step, " of its episode"));
+        }
+    }
+
     void start(index_t i, const typename Env::observation_type& observation) {
-        encoder_.write(observation, result_.observations, result_.codes, i);
+        write_observation(observation, result_.observations, result_.codes, i, 0);
         returns_[at(i)] = 0;
         lengths_[at(i)] = 0;
     }

@@ -416,7 +416,14 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
     }
     const vector_step_result& step_timed(const row_matrix& actions) {
         const phase_clock clock(timing_.environment);
-        return envs_.step(actions);
+        try {
+            return envs_.step(actions);
+        } catch (const value_error& failure) {
+            // The environment names its copy and the column; the trainer adds when, so that the
+            // observation can be reproduced (the same seed reaches the same step).
+            throw value_error(detail::concat(failure.what(), ", in the vector step after training step ", steps_, " (",
+                                             envs_.size(), " copies a step, seed ", config_.seed, ")"));
+        }
     }
 
     loss_statistics train_minibatch(typename ActorCritic::cache_type& cache, std::span<const std::int32_t> rows) {
