@@ -369,3 +369,27 @@ TEST_CASE("every refusal is a gbrl::error, so callers can catch one type", "[boo
     CHECK_THROWS_AS(model.step(numeric_batch(4, 5), string_batch(4), gradient_batch(4)), gbrl::error);
     CHECK_THROWS_AS(gbrl::string_matrix({{"a", "b"}, {"c"}}), gbrl::shape_error);
 }
+
+TEST_CASE("predictions that overflow float from finite leaves are refused, naming the row and the trees",
+          "[boosting][bad_input]") {
+    // Gradients of 3e38 (finite floats) give leaves of -0.1 * 3e38 = -3e37 with cosine (raw gradients);
+    // their float sum passes -FLT_MAX (about -3.4e38) at the 12th tree.
+    gbrl::ensemble_settings settings;
+    settings.n_outputs = 1;
+    settings.n_numeric = 1;
+    settings.tree.max_depth = 1;
+    gbrl::ensemble<gbrl::oblivious<gbrl::cosine>> model(settings);
+    gbrl::row_matrix x(8, 1);
+    for (index_t i = 0; i < 8; ++i) x(i, 0) = static_cast<float>(i);
+    const gbrl::row_matrix huge = gbrl::row_matrix::Constant(8, 1, 3e38f);
+    auto cache = model.make_cache(x);
+    for (int t = 0; t < 11; ++t) model.step(x, huge);
+    const gbrl::row_matrix finite = model.predict(x); // 11 trees: -3.3e38, still finite
+    CHECK(std::isfinite(finite(0, 0)));
+    CHECK(finite(0, 0) < -3e38f);
+    model.step(x, huge);
+    CHECK_THROWS_NAMING(model.predict(x), gbrl::value_error, "predict: the prediction of row 0, output 0 is -inf");
+    CHECK_THROWS_WITH(model.predict(x), Contains("trees [0, 12) overflows"));
+    CHECK_NOTHROW(model.predict(x, gbrl::tree_range{0, 11})); // the first 11 trees alone stay finite
+    CHECK_THROWS_NAMING(model.update(cache), gbrl::value_error, "prediction cache update: the prediction of row 0");
+}

@@ -166,6 +166,7 @@ class ensemble {
                         range.first, ", ", range.last, ") is not inside the ", n_trees(), " trees");
         row_matrix out = bias_.transpose().replicate(features.rows(), 1);
         backend_predict(features, range.first, range.last, out.data());
+        detail::require_finite_predictions(out.data(), out.rows(), out.cols(), range.first, range.last, "predict");
         return out;
     }
 
@@ -227,6 +228,8 @@ class ensemble {
                                     n_trees(), predictions.data(), settings_.n_threads);
         else
             backend_predict(features, applied, n_trees(), predictions.data());
+        detail::require_finite_predictions(predictions.data(), predictions.rows(), predictions.cols(), 0, n_trees(),
+                                           "prediction cache update");
         applied = n_trees();
     }
 

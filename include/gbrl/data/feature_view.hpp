@@ -121,5 +121,18 @@ inline void require_finite_matrix(const matrix_cref& values, index_t rows, index
             detail::require(std::isfinite(values(i, d)), what, " at row ", i, ", column ", d, " is ", values(i, d));
 }
 
+/// Throws unless every prediction is finite. Leaves are finite (loading and growth check them), but
+/// their float sum over many trees may still overflow; an infinite logit or value would then turn
+/// into NaN gradients far from its cause.
+inline void require_finite_predictions(const float* predictions, index_t rows, index_t cols, index_t first_tree,
+                                       index_t last_tree, const char* what) {
+    if (all_finite(predictions, rows, cols, cols)) return;
+    for (index_t i = 0; i < rows; ++i)
+        for (index_t d = 0; d < cols; ++d)
+            detail::require(std::isfinite(predictions[i * cols + d]), what, ": the prediction of row ", i, ", output ",
+                            d, " is ", predictions[i * cols + d], ": the float sum of the finite leaves of trees [",
+                            first_tree, ", ", last_tree, ") overflows (learning rates or gradients far too large?)");
+}
+
 } // namespace detail
 } // namespace gbrl
