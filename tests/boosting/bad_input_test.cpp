@@ -329,6 +329,66 @@ TEST_CASE("a prediction cache is refused by an ensemble of another shape", "[boo
     CHECK_NOTHROW(copy.update(cache));
 }
 
+TEST_CASE("a prediction cache is refused by an ensemble of another type, though both are the first of their type",
+          "[boosting][bad_input]") {
+    // Ids are unique across every ensemble type: each type's first instance once had id 1.
+    using greedy_l2_uniform = gbrl::ensemble<gbrl::greedy<gbrl::l2>, gbrl::uniform>;
+    using greedy_cosine = gbrl::ensemble<gbrl::greedy<gbrl::cosine>>;
+    const greedy_l2_uniform first_of_one(good_settings());
+    const greedy_cosine first_of_other(good_settings());
+    gbrl::prediction_cache cache = first_of_one.make_cache(numeric_batch(8), string_batch(8));
+    CHECK_THROWS_NAMING(first_of_other.update(cache), gbrl::shape_error, "not made by this ensemble");
+    CHECK_NOTHROW(first_of_one.update(cache));
+}
+
+TEST_CASE("copies that both train on no longer share a cache, and setting the bias retires old caches",
+          "[boosting][bad_input]") {
+    greedy_l2 original = trained();
+    const auto x = numeric_batch(40);
+    const auto strings = string_batch(40);
+    gbrl::prediction_cache cache = original.make_cache(numeric_batch(8), string_batch(8));
+    greedy_l2 copy = original;
+    const gbrl::index_t shared = original.n_trees();
+
+    original.step(x, strings, gradient_batch(40));
+    copy.step(x, strings, gbrl::row_matrix(-gradient_batch(40))); // another tree at the same index
+    REQUIRE(original.n_trees() == copy.n_trees());
+    original.update(cache); // now holds the original's newest tree
+    CHECK(cache.n_trees() == shared + 1);
+    CHECK(gbrl_test::n_different(cache.predictions(), original.predict(numeric_batch(8), string_batch(8))) == 0);
+    // The copy's tree count matches the cache's, but not its trees: it must not take the cache.
+    CHECK_THROWS_NAMING(copy.update(cache), gbrl::shape_error, "not made by this ensemble");
+
+    // A cache made by another copy of the original (a sibling) is not the copy's either.
+    gbrl::prediction_cache of_sibling = greedy_l2(original).make_cache(numeric_batch(8), string_batch(8));
+    CHECK_THROWS_NAMING(copy.update(of_sibling), gbrl::shape_error, "not made by this ensemble");
+
+    // A cache of shared trees only is good for copies of copies, and once one brings it up to date it
+    // is that one's and no longer its ancestors'.
+    greedy_l2 source = trained();
+    gbrl::prediction_cache shared_cache = source.make_cache(numeric_batch(8), string_batch(8));
+    greedy_l2 second = source;
+    greedy_l2 third = second; // a copy of a copy
+    third.step(x, strings, gradient_batch(40));
+    third.update(shared_cache);
+    CHECK(gbrl_test::n_different(shared_cache.predictions(), third.predict(numeric_batch(8), string_batch(8))) == 0);
+    CHECK_THROWS_NAMING(source.update(shared_cache), gbrl::shape_error, "not made by this ensemble");
+    CHECK_THROWS_NAMING(second.update(shared_cache), gbrl::shape_error, "not made by this ensemble");
+
+    // Assigning over an ensemble makes it a copy of the source, with its own old caches retired.
+    gbrl::prediction_cache of_copy = copy.make_cache(numeric_batch(8), string_batch(8));
+    copy = original;
+    CHECK_THROWS_NAMING(copy.update(of_copy), gbrl::shape_error, "not made by this ensemble");
+    CHECK_NOTHROW(copy.update(cache)); // the original's cache, of trees the two now share
+
+    // A new bias changes every prediction: caches made before are refused.
+    gbrl::prediction_cache before_bias = original.make_cache(numeric_batch(8), string_batch(8));
+    original.set_bias(gbrl::output_vector::Constant(3, 0.5f));
+    CHECK_THROWS_NAMING(original.update(before_bias), gbrl::shape_error, "before the bias was set");
+    gbrl::prediction_cache after_bias = original.make_cache(numeric_batch(8), string_batch(8));
+    CHECK(gbrl_test::n_different(after_bias.predictions(), original.predict(numeric_batch(8), string_batch(8))) == 0);
+}
+
 TEST_CASE("settings without outputs or without features are refused", "[boosting][bad_input]") {
     gbrl::ensemble_settings s = good_settings();
     s.n_outputs = 0;

@@ -3,6 +3,7 @@
 // stores its final contribution -lr_d(t) * (leaf rule's value)[d] (GBRL, Algorithm 1).
 
 #include "gbrl/backend/cpu.hpp"
+#include "gbrl/boosting/ensemble_lineage.hpp"
 #include "gbrl/boosting/ensemble_settings.hpp"
 #include "gbrl/boosting/prediction_cache.hpp"
 #include "gbrl/data/binned_matrix.hpp"
@@ -12,7 +13,6 @@
 #include "gbrl/leaf/mean_gradient.hpp"
 #include "gbrl/learners/tree_learner.hpp"
 
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <span>
@@ -62,6 +62,7 @@ class ensemble {
                                      "the forest's shape disagrees with the settings");
         categories_ = std::move(categories);
         forest_ = std::move(forest);
+        lineage_.set_trees(n_trees());
     }
 
     [[nodiscard]] const ensemble_settings& settings() const { return settings_; }
@@ -77,6 +78,7 @@ class ensemble {
                                      " values, the model has ", settings_.n_outputs, " outputs");
         for (index_t d = 0; d < bias.size(); ++d) detail::require(std::isfinite(bias[d]), "bias ", d, " is ", bias[d]);
         bias_ = bias;
+        lineage_.restart(n_trees()); // every cache made before holds the old bias
     }
 
     /// Learning rate of output d for the tree with index `tree`.
@@ -178,7 +180,7 @@ class ensemble {
         const feature_view features = feature_view::of(numeric, codes);
         row_matrix predictions = predict(features, {0, n_trees()});
         return detail::cache_access::make(row_matrix(numeric), code_matrix(codes), std::move(predictions), n_trees(),
-                                          identity_);
+                                          lineage_.id());
     }
     /// A cache from predictions the caller already has: predict(numeric, codes) of this ensemble in its
     /// current state (a trainer's rollout, say), which saves predicting them again.
@@ -189,7 +191,7 @@ class ensemble {
                                      "adopt_cache: predictions are ", predictions.rows(), " x ", predictions.cols(),
                                      ", expected ", numeric.rows(), " x ", settings_.n_outputs);
         return detail::cache_access::make(row_matrix(numeric), code_matrix(codes), row_matrix(predictions), n_trees(),
-                                          identity_);
+                                          lineage_.id());
     }
     /// Strings the dictionary does not know yet are kept, and update() encodes them once a step has
     /// added them, so the cache goes on equalling predict() on these strings.
@@ -231,6 +233,7 @@ class ensemble {
         detail::require_finite_predictions(predictions.data(), predictions.rows(), predictions.cols(), 0, n_trees(),
                                            "prediction cache update");
         applied = n_trees();
+        detail::cache_access::owner(cache) = lineage_.id(); // it holds this ensemble's trees now
     }
 
     /// Adds one tree fit on rows of the cache's observations (a minibatch of a rollout) with their
@@ -295,10 +298,11 @@ class ensemble {
 
     void require_own_cache(const prediction_cache& cache) const {
         detail::require<shape_error>(
-            detail::cache_access::owner(cache) == identity_ && cache.predictions().cols() == settings_.n_outputs &&
-                cache.n_trees() <= n_trees() && cache.numeric().cols() == settings_.n_numeric &&
-                cache.codes().cols() == settings_.n_categorical,
-            "the prediction cache was not made by this ensemble");
+            lineage_.holds_own_trees(detail::cache_access::owner(cache), cache.n_trees()) &&
+                cache.predictions().cols() == settings_.n_outputs && cache.n_trees() <= n_trees() &&
+                cache.numeric().cols() == settings_.n_numeric && cache.codes().cols() == settings_.n_categorical,
+            "the prediction cache was not made by this ensemble (or by the one it was copied from, before "
+            "either trained on, or before the bias was set)");
     }
 
     /// Device seam: predictions += trees [first, last) through the backend (with its state if it has one).
@@ -319,6 +323,7 @@ class ensemble {
                             learning_rate(n_trees(), static_cast<int>(k % n_outputs)),
                             " times the mean gradient is not a finite float");
         forest_.append(grown);
+        lineage_.set_trees(n_trees());
         return n_trees() - 1;
     }
 
@@ -360,17 +365,11 @@ class ensemble {
     std::vector<lr_slice> slices_;
     std::vector<int> slice_of_output_;
     std::vector<double> feature_weights_;
-    /// Distinguishes ensembles so that a cache is only ever updated by the one that made it (copies
-    /// share it: they share the trees the cache holds).
-    std::uint64_t identity_ = next_identity();
+    /// Which trees the predictions are made of, for checking prediction caches (ensemble_lineage.hpp).
+    detail::ensemble_lineage lineage_;
     /// Device seam: the backend's per-ensemble state (cuda: the trees mirrored on the device; empty
     /// for cpu). Mutable because predict is const; the state locks itself.
     [[no_unique_address]] mutable detail::backend_state_t<Backend, forest_type> backend_state_;
-
-    static std::uint64_t next_identity() {
-        static std::atomic<std::uint64_t> counter{0};
-        return ++counter;
-    }
 };
 
 } // namespace gbrl

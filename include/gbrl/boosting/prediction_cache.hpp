@@ -43,7 +43,7 @@ class prediction_cache {
     code_matrix codes_;
     row_matrix predictions_;
     index_t n_trees_ = 0;
-    std::uint64_t owner_ = 0; ///< the identity of the ensemble that made it (0: none)
+    std::uint64_t owner_ = 0; ///< the lineage of the ensemble that last updated it (0: none)
     /// The strings, where made from strings the dictionary did not all know yet (else empty).
     string_matrix strings_;
     /// The backend's copy of the observations and predictions (cuda: device memory; cpu: empty).
@@ -59,6 +59,7 @@ struct cache_access {
     static code_matrix& codes(prediction_cache& cache) { return cache.codes_; }
     static string_matrix& strings(prediction_cache& cache) { return cache.strings_; }
     static std::uint64_t owner(const prediction_cache& cache) { return cache.owner_; }
+    static std::uint64_t& owner(prediction_cache& cache) { return cache.owner_; }
     static backend_attachment& attachment(const prediction_cache& cache) { return cache.attachment_; }
     static prediction_cache make(row_matrix numeric, code_matrix codes, row_matrix predictions, index_t n_trees,
                                  std::uint64_t owner) {
