@@ -194,7 +194,7 @@ TEMPLATE_TEST_CASE("model files the library saves are 6 levels deep and still lo
         const auto path = folder / (format == gbrl::file_format::json ? "model.json" : "model.cbor");
         gbrl::save(model, path, format);
         const TestType loaded = gbrl::load<TestType>(path);
-        CHECK(loaded.settings() == model.settings());
+        CHECK(loaded.settings() == gbrl_test::without_threads(model.settings()));
         CHECK(gbrl::to_json_document(loaded) == document);
         CHECK(n_different(loaded.predict(numeric, strings), expected) == 0);
         gbrl::save(loaded, folder / "again", format);
@@ -277,8 +277,8 @@ TEMPLATE_TEST_CASE("a size field past its limit fails before anything is allocat
              m["settings"]["feature_weights"] = nlohmann::json::array();
          },
          "at most 1048576 features"},
-        {"n_threads 100,000", [](nlohmann::json& m) { m["settings"]["n_threads"] = 100000; },
-         "n_threads must be at most"},
+        {"n_threads, not stored since version 3", [](nlohmann::json& m) { m["settings"]["n_threads"] = 100000; },
+         "unknown member \"n_threads\""},
         {"n_bins 1e6", [](nlohmann::json& m) { m["settings"]["tree"]["n_bins"] = 1000000; }, "n_bins must be in"},
         {"max_depth 1000", [](nlohmann::json& m) { m["settings"]["tree"]["max_depth"] = 1000; }, "max_depth"},
         {"a slice ending at 2e9", [](nlohmann::json& m) { m["settings"]["learning_rates"][1]["end"] = 2000000000; },
@@ -385,9 +385,9 @@ TEST_CASE("a duplicate key fails with model_file_error in JSON and in CBOR", "[i
     CHECK_THAT(load_failure<greedy_l2>(
                    write_text(folder / "top.json", replaced("\"format\":", "\"format\":\"gbrl-model\",\"format\":"))),
                Contains("duplicate key \"format\"") && Contains("the top level"));
-    CHECK_THAT(load_failure<greedy_l2>(write_text(folder / "settings.json",
-                                                  replaced("\"n_threads\":1", "\"n_threads\":1,\"n_threads\":2"))),
-               Contains("duplicate key \"n_threads\"") && Contains("/model/settings"));
+    CHECK_THAT(load_failure<greedy_l2>(write_text(
+                   folder / "settings.json", replaced("\"n_categorical\":", "\"n_categorical\":2,\"n_categorical\":"))),
+               Contains("duplicate key \"n_categorical\"") && Contains("/model/settings"));
     // An escaped spelling of the same key is the same key.
     CHECK_THAT(load_failure<greedy_l2>(
                    write_text(folder / "escaped.json", replaced("\"seed\":5", "\"seed\":5,\"se\\u0065d\":5"))),

@@ -18,6 +18,7 @@
 
 #include "support/temporary_folder.hpp"
 #include "support/test_support.hpp"
+#include "support/version_one_model.hpp"
 
 namespace {
 
@@ -108,7 +109,8 @@ observations test_batch() {
 }
 
 template <class Ensemble> bool same_model(const Ensemble& a, const Ensemble& b) {
-    if (!(a.settings() == b.settings()) || a.bias() != b.bias()) return false;
+    if (!(gbrl_test::without_threads(a.settings()) == gbrl_test::without_threads(b.settings())) || a.bias() != b.bias())
+        return false;
     if (a.categories().n_features() != b.categories().n_features()) return false;
     for (int c = 0; c < a.categories().n_features(); ++c)
         if (a.categories().names(c) != b.categories().names(c)) return false;
@@ -124,7 +126,7 @@ bool rejected_or_identical(const std::filesystem::path& path, const Ensemble& or
                            const gbrl::row_matrix& expected) {
     try {
         const auto loaded = gbrl::load<Ensemble>(path);
-        CHECK(loaded.settings() == original.settings());
+        CHECK(loaded.settings() == gbrl_test::without_threads(original.settings()));
         CHECK(n_different(loaded.predict(test.numeric, test.strings), expected) == 0);
         return false;
     } catch (const gbrl::model_file_error&) {
@@ -155,7 +157,7 @@ TEMPLATE_TEST_CASE("saving and loading keeps the model and its predictions bit f
         CHECK((bytes.front() == '{') == (format == gbrl::file_format::json));
 
         TestType loaded = gbrl::load<TestType>(path);
-        CHECK(loaded.settings() == model.settings());
+        CHECK(loaded.settings() == gbrl_test::without_threads(model.settings()));
         CHECK(loaded.bias() == model.bias());
         CHECK(loaded.n_trees() == model.n_trees());
         CHECK(loaded.forest().leaf_values() == model.forest().leaf_values());
@@ -261,9 +263,9 @@ TEST_CASE("a wrong version, format or model type fails with model_file_error", "
     for (const gbrl::file_format format : {gbrl::file_format::json, gbrl::file_format::cbor}) {
         INFO("format " << format_name(format));
         nlohmann::json version = document;
-        version["version"] = 3;
+        version["version"] = gbrl::k_model_file_version + 1;
         CHECK_THROWS_AS(gbrl::load<greedy_l2>(write_document(version, format)), gbrl::model_file_error);
-        CHECK_THROWS_WITH(gbrl::load<greedy_l2>(write_document(version, format)), Contains("version 3"));
+        CHECK_THROWS_WITH(gbrl::load<greedy_l2>(write_document(version, format)), Contains("version 4"));
         version["version"] = 0;
         CHECK_THROWS_WITH(gbrl::load<greedy_l2>(write_document(version, format)), Contains("version 0"));
         version["version"] = "1";
@@ -354,7 +356,8 @@ TEMPLATE_TEST_CASE("a file whose checksum matches but whose content is inconsist
     const std::vector<std::pair<std::string, std::function<void(nlohmann::json&)>>> changes{
         {"max_depth 0", [](nlohmann::json& m) { m["settings"]["tree"]["max_depth"] = 0; }},
         {"an extra settings member", [](nlohmann::json& m) { m["settings"]["colour"] = "blue"; }},
-        {"a missing settings member", [](nlohmann::json& m) { m["settings"].erase("n_threads"); }},
+        {"a missing settings member", [](nlohmann::json& m) { m["settings"].erase("seed"); }},
+        {"n_threads, which version 3 does not store", [](nlohmann::json& m) { m["settings"]["n_threads"] = 1; }},
         {"a mistyped settings member", [](nlohmann::json& m) { m["settings"]["n_outputs"] = "three"; }},
         {"an unknown schedule",
          [](nlohmann::json& m) { m["settings"]["learning_rates"][0]["schedule"]["kind"] = "cosine"; }},
@@ -435,5 +438,46 @@ TEMPLATE_TEST_CASE("a file whose checksum matches but whose content is inconsist
                 }
             }),
             gbrl::model_file_error);
+    }
+}
+
+TEST_CASE("model files do not store n_threads: a loaded model uses all threads, whatever its saver used",
+          "[io][model_file]") {
+    using Catch::Contains;
+    const temporary_folder folder;
+    const greedy_l2 model = trained_model<greedy_l2>(5);
+    REQUIRE(model.settings().n_threads == 1);
+    const nlohmann::json document = gbrl::to_json_document(model);
+    CHECK(document["version"] == 3);
+    CHECK_FALSE(document["model"]["settings"].contains("n_threads"));
+    gbrl::save(model, folder / "model.json");
+    greedy_l2 loaded = gbrl::load<greedy_l2>(folder / "model.json");
+    CHECK(loaded.settings().n_threads == 0);
+    loaded.set_n_threads(2);
+    CHECK(loaded.settings().n_threads == 2);
+    CHECK_THROWS_AS(loaded.set_n_threads(-1), gbrl::value_error);
+    CHECK_THROWS_WITH(loaded.set_n_threads(gbrl::k_max_threads + 1), Contains("n_threads must be in [0, 1024]"));
+    const observations test = test_batch();
+    CHECK(n_different(loaded.predict(test.numeric, test.strings), model.predict(test.numeric, test.strings)) == 0);
+
+    // Versions 1 and 2 stored it: the value is checked like any field, then dropped.
+    for (const bool version_one : {false, true}) {
+        INFO("version " << (version_one ? 1 : 2));
+        nlohmann::json old =
+            version_one ? gbrl_test::version_one_document(model) : gbrl_test::version_two_document(model);
+        REQUIRE(old["model"]["settings"]["n_threads"] == 1);
+        const greedy_l2 from_old = gbrl::from_json_document<greedy_l2>(old);
+        CHECK(from_old.settings() == gbrl_test::without_threads(model.settings()));
+        CHECK(n_different(from_old.predict(test.numeric, test.strings), model.predict(test.numeric, test.strings)) ==
+              0);
+        for (const int bad : {100000, -1}) {
+            old["model"]["settings"]["n_threads"] = bad;
+            old["checksum"] = gbrl::detail::checksum_of(old["model"]);
+            CHECK_THROWS_AS(gbrl::from_json_document<greedy_l2>(old), gbrl::model_file_error);
+            CHECK_THROWS_WITH(gbrl::from_json_document<greedy_l2>(old), Contains("n_threads must be"));
+        }
+        old["model"]["settings"].erase("n_threads");
+        old["checksum"] = gbrl::detail::checksum_of(old["model"]);
+        CHECK_THROWS_WITH(gbrl::from_json_document<greedy_l2>(old), Contains("has no member \"n_threads\""));
     }
 }

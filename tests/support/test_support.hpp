@@ -18,6 +18,12 @@
 
 namespace gbrl_test {
 
+/// The settings a model file gives back: all but n_threads, which files do not store (0 on load).
+inline gbrl::ensemble_settings without_threads(gbrl::ensemble_settings settings) {
+    settings.n_threads = 0;
+    return settings;
+}
+
 /// Category strings and names: prefix followed by the number ("v" and 3 give "v3").
 inline std::string label(const char* prefix, std::uint64_t number) {
     std::string text = prefix;

@@ -66,6 +66,13 @@ class ensemble {
     }
 
     [[nodiscard]] const ensemble_settings& settings() const { return settings_; }
+    /// Threads for fitting and predicting (0: all the machine's), a run-time choice: model files do not
+    /// store it, and results are bit-identical for any count.
+    void set_n_threads(int n_threads) {
+        detail::require(n_threads >= 0 && n_threads <= k_max_threads, "n_threads must be in [0, ", k_max_threads,
+                        "], got ", n_threads);
+        settings_.n_threads = n_threads;
+    }
     [[nodiscard]] index_t n_trees() const { return forest_.n_trees(); }
     [[nodiscard]] int n_outputs() const { return settings_.n_outputs; }
     [[nodiscard]] const forest_type& forest() const { return forest_; }

@@ -29,8 +29,10 @@
 namespace gbrl {
 
 /// Version 2 added the trees' growth statistics (covers and gains); version 1 files still load, their
-/// trees without statistics.
-inline constexpr int k_model_file_version = 2;
+/// trees without statistics. Version 3 no longer stores n_threads, a setting of the machine that runs
+/// the model rather than of the model: a loaded ensemble uses all the machine's threads
+/// (ensemble::set_n_threads to change it); versions 1 and 2 still hold it, checked and ignored.
+inline constexpr int k_model_file_version = 3;
 inline constexpr int k_oldest_model_file_version = 1;
 inline constexpr const char* k_model_file_format = "gbrl-model";
 
@@ -60,7 +62,7 @@ template <class Ensemble> nlohmann::json to_json_document(const Ensemble& model)
         {"criterion", Ensemble::criterion_type::name},
         {"generator", Ensemble::generator_type::name},
         {"leaf_rule", Ensemble::leaf_rule_type::name},
-        {"settings", model.settings()},
+        {"settings", detail::stored_settings(model.settings())},
         {"bias", std::vector<float>(model.bias().data(), model.bias().data() + model.bias().size())},
         {"categories", detail::category_json(model.categories())},
         {"forest", forest_to_json(model.forest())},
@@ -96,7 +98,7 @@ template <class Ensemble> Ensemble from_json_document(const nlohmann::json& docu
     expect("generator", Ensemble::generator_type::name);
     expect("leaf_rule", Ensemble::leaf_rule_type::name);
 
-    const auto settings = detail::read_settings(detail::field(body, "settings"));
+    const auto settings = detail::read_settings(detail::field(body, "settings"), version);
     try { // the limits on sizes come first, before anything is allocated by them (docs/file-format.md)
         settings.validate();
     } catch (const error& failure) {

@@ -110,6 +110,7 @@ template <class Ensemble> class shared_actor_critic {
     }
     shared_actor_critic(const actor_critic_settings& settings, Ensemble model)
         : settings_(settings.validated()), model_(std::move(model)) {
+        model_.set_n_threads(settings_.n_threads); // the run's choice (a loaded model has none)
         detail::require<shape_error>(model_.n_outputs() == settings.n_policy_outputs + 1,
                                      "a shared actor-critic ensemble needs ", settings.n_policy_outputs + 1,
                                      " outputs, this one has ", model_.n_outputs());
@@ -218,6 +219,8 @@ template <class Ensemble> class separate_actor_critic {
     }
     separate_actor_critic(const actor_critic_settings& settings, Ensemble policy, Ensemble value)
         : settings_(settings.validated()), policy_(std::move(policy)), value_(std::move(value)) {
+        policy_.set_n_threads(settings_.n_threads); // the run's choice (a loaded model has none)
+        value_.set_n_threads(settings_.n_threads);
         detail::require<shape_error>(policy_.n_outputs() == settings.n_policy_outputs && value_.n_outputs() == 1,
                                      "separate actor-critic ensembles need ", settings.n_policy_outputs,
                                      " and 1 outputs");

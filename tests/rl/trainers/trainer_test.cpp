@@ -146,6 +146,18 @@ TEST_CASE("a run resumed from a checkpoint continues bit for bit like the uninte
         CHECK(without_timing(resumed.state_json()) == without_timing(whole.state_json()));
         const gbrl::row_matrix probe = gbrl::row_matrix::Random(64, 4);
         CHECK(resumed.model().predict_raw(probe) == whole.model().predict_raw(probe));
+
+        // The thread count is the resuming machine's choice (model files do not store it): a resume
+        // with another one takes it and still continues bit for bit.
+        auto other_threads = config;
+        other_threads.n_threads = config.n_threads == 1 ? 2 : 1;
+        const auto other_settings = actor_critic_settings_of(other_threads, 4, 2);
+        auto on_other = gbrl::rl::load_checkpoint<trainer_type>(
+            folder, other_threads, other_settings, gbrl::rl::categorical(2), ppo_of(other_threads), cartpole_env{});
+        CHECK(on_other.model().ensemble().settings().n_threads == other_threads.n_threads);
+        on_other.train();
+        CHECK(on_other.model().predict_raw(probe) == whole.model().predict_raw(probe));
+        CHECK(gbrl::to_json_document(on_other.model().ensemble()) == gbrl::to_json_document(whole.model().ensemble()));
         std::filesystem::remove_all(folder);
     }
     SECTION("Pendulum, separate actor-critic, Gaussian policy with reward normalisation") {

@@ -28,11 +28,28 @@ inline lr_slice read_lr_slice(const nlohmann::json& slice) {
                         read_field<double>(schedule, "stop"), read_field<long long>(schedule, "n_trees")}};
 }
 
-/// The settings stored in a model file, not yet validated.
-inline ensemble_settings read_settings(const nlohmann::json& object) {
-    require_members(
-        object, "settings",
-        {"n_outputs", "n_numeric", "n_categorical", "tree", "learning_rates", "feature_weights", "n_threads", "seed"});
+/// Model file versions up to this one store the settings' n_threads.
+inline constexpr int k_last_version_with_threads = 2;
+
+/// The settings as a model file stores them: all but n_threads, which belongs to the machine.
+inline nlohmann::json stored_settings(const ensemble_settings& settings) {
+    nlohmann::json object = settings;
+    object.erase("n_threads");
+    return object;
+}
+
+/// The settings stored in a model file of the given version, not yet validated; n_threads is 0 (all
+/// the machine's threads) whatever an older file held.
+inline ensemble_settings read_settings(const nlohmann::json& object, int version) {
+    const bool with_threads = version <= k_last_version_with_threads;
+    if (with_threads)
+        require_members(object, "settings",
+                        {"n_outputs", "n_numeric", "n_categorical", "tree", "learning_rates", "feature_weights",
+                         "n_threads", "seed"});
+    else
+        require_members(
+            object, "settings",
+            {"n_outputs", "n_numeric", "n_categorical", "tree", "learning_rates", "feature_weights", "seed"});
     const nlohmann::json& tree = field(object, "tree");
     require_members(tree, "tree", {"max_depth", "n_bins", "min_data_in_leaf", "max_categorical_candidates"});
     ensemble_settings settings;
@@ -47,12 +64,19 @@ inline ensemble_settings read_settings(const nlohmann::json& object) {
     require<model_file_error>(slices.is_array(), "model file: field \"learning_rates\" is not an array");
     for (const nlohmann::json& slice : slices) settings.learning_rates.push_back(read_lr_slice(slice));
     settings.feature_weights = read_field<std::vector<double>>(object, "feature_weights");
-    settings.n_threads = read_field<int>(object, "n_threads");
+    if (with_threads) settings.n_threads = read_field<int>(object, "n_threads");
     settings.seed = read_field<std::uint64_t>(object, "seed");
     // Written back, the settings must be what the file holds: a member of ensemble_settings that this
     // reader does not know would show here (and in every round-trip test) instead of being dropped.
-    require<model_file_error>(nlohmann::json(settings) == object,
+    require<model_file_error>((with_threads ? nlohmann::json(settings) : stored_settings(settings)) == object,
                               "model file: the settings do not read back as stored");
+    // An old file's thread count is checked like every field (a damaged value is refused), then dropped.
+    require<model_file_error>(settings.n_threads >= 0, "model file: invalid settings: n_threads must be >= 0, got ",
+                              settings.n_threads);
+    require<model_file_error>(settings.n_threads <= k_max_threads,
+                              "model file: invalid settings: n_threads must be at most ", k_max_threads, ", got ",
+                              settings.n_threads);
+    settings.n_threads = 0;
     return settings;
 }
 

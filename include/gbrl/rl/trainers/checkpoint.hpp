@@ -304,9 +304,10 @@ Trainer load_checkpoint(const std::filesystem::path& folder, const on_policy_con
                                           "checkpoint ", path.string(), ": checksum mismatch; the file is damaged");
         auto saved = body.at("config").get<on_policy_config>();
         saved.total_steps = config.total_steps;
+        saved.n_threads = config.n_threads; // results are the same for any thread count
         detail::require<model_file_error>(nlohmann::json(saved) == nlohmann::json(config), "checkpoint ", path.string(),
-                                          ": its settings differ from this run's (only total_steps may change on "
-                                          "resume)");
+                                          ": its settings differ from this run's (only total_steps and n_threads may "
+                                          "change on resume)");
         using model_type = std::decay_t<decltype(std::declval<const Trainer&>().model())>;
         Trainer trainer(config, detail::models_from_parts(std::type_identity<model_type>{}, read, settings), dist, loss,
                         prototype);
