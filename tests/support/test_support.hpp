@@ -2,6 +2,7 @@
 // Helpers that several test files wrote out identically. Generators whose distributions or shapes differ
 // between tests stay in their own files.
 
+#include <gbrl/boosting/ensemble_settings.hpp>
 #include <gbrl/boosting/learning_rate.hpp>
 #include <gbrl/core/rng.hpp>
 #include <gbrl/data/matrix.hpp>
