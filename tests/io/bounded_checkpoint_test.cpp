@@ -15,9 +15,11 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "support/temporary_folder.hpp"
@@ -153,5 +155,28 @@ TEST_CASE("checkpoint files nested too deep or with duplicate keys fail with mod
     document["checksum"] = gbrl::detail::checksum_of(document["body"]);
     CHECK_THAT(restore_with(nlohmann::json::to_cbor(document), model_bytes),
                Contains("trainer.cbor") && Contains("\"trees\""));
+
+    // The trainer state's numbers are read exactly and checked, not converted (1.5 steps as 1).
+    const std::vector<std::pair<std::string, std::function<void(nlohmann::json&)>>> bad_states{
+        {"\"steps\"", [](nlohmann::json& state) { state["steps"] = 1.5; }},
+        {"\"steps\" is negative", [](nlohmann::json& state) { state["steps"] = -4096; }},
+        {"\"episodes\"", [](nlohmann::json& state) { state["episodes"] = "many"; }},
+        {"\"seconds\"", [](nlohmann::json& state) { state["seconds"] = -1.0; }},
+        {"\"rng\"[2]", [](nlohmann::json& state) { state["rng"][2] = -1; }},
+        {"4 words", [](nlohmann::json& state) { state["rng"].erase(3); }},
+        {"\"observations\"[0]", [](nlohmann::json& state) { state["observations"][0] = 1e300; }},
+        {"episode_starts holds 2", [](nlohmann::json& state) { state["episode_starts"][0] = 2; }},
+        {"count 0 is 2.5", [](nlohmann::json& state) { state["history"][0][0] = 2.5; }},
+        {"last_stats needs 5", [](nlohmann::json& state) { state["last_stats"].erase(0); }},
+    };
+    for (const auto& [expected, change] : bad_states) {
+        INFO(expected);
+        document = nlohmann::json::from_cbor(trainer_bytes);
+        REQUIRE(document["body"]["state"]["history"].size() > 0);
+        change(document["body"]["state"]);
+        document["checksum"] = gbrl::detail::checksum_of(document["body"]);
+        CHECK_THAT(restore_with(nlohmann::json::to_cbor(document), model_bytes),
+                   Contains("trainer.cbor") && Contains("trainer state") && Contains(expected));
+    }
     std::filesystem::remove_all(root);
 }

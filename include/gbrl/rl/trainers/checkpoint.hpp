@@ -321,7 +321,11 @@ Trainer load_checkpoint(const std::filesystem::path& folder, const on_policy_con
         detail::require<model_file_error>(trainer.model().n_trees() == trees, "checkpoint ", folder.string(),
                                           ": the model files hold ", trainer.model().n_trees(),
                                           " trees but the trainer state was saved with ", trees);
-        trainer.restore_state(body.at("state"));
+        try {
+            trainer.restore_state(body.at("state"));
+        } catch (const model_file_error& failure) {
+            throw model_file_error(detail::concat("checkpoint ", path.string(), ": trainer state: ", failure.what()));
+        }
         return trainer;
     } catch (const model_file_error&) {
         throw;

@@ -5,6 +5,7 @@
 // the new trees only.
 
 #include "gbrl/core/rng.hpp"
+#include "gbrl/io/detail/json_reading.hpp"
 #include "gbrl/rl/actor_critic.hpp"
 #include "gbrl/rl/adam.hpp"
 #include "gbrl/rl/buffers/gae.hpp"
@@ -175,45 +176,66 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         return state;
     }
 
-    /// Restores what state_json() saved; the model is restored separately (see checkpoint.hpp).
+    /// Restores what state_json() saved; the model is restored separately (see checkpoint.hpp). Every
+    /// number is read exactly (a step count of 1.5 or a generator word of -1 is refused, not
+    /// converted) and checked against this run's shapes; failures throw model_file_error.
     void restore_state(const nlohmann::json& state) {
-        steps_ = state.at("steps").get<long long>();
-        episodes_ = state.at("episodes").get<long long>();
-        seconds_before_ = state.at("seconds").get<double>();
-        const auto words = state.at("rng").get<std::vector<std::uint64_t>>();
-        detail::require(words.size() == 4, "checkpoint: the generator state needs 4 words");
+        using detail::read_value;
+        const auto count = [&](const char* name) {
+            const auto value = read_value<long long>(state.at(name), name);
+            detail::require<model_file_error>(value >= 0, "field \"", name, "\" is negative (", value, ")");
+            return value;
+        };
+        steps_ = count("steps");
+        episodes_ = count("episodes");
+        seconds_before_ = read_value<double>(state.at("seconds"), "seconds");
+        detail::require<model_file_error>(std::isfinite(seconds_before_) && seconds_before_ >= 0,
+                                          "field \"seconds\" is not a finite time >= 0 (", seconds_before_, ")");
+        const auto words = read_value<std::vector<std::uint64_t>>(state.at("rng"), "rng");
+        detail::require<model_file_error>(words.size() == 4, "the generator state needs 4 words, got ", words.size());
         const std::uint64_t rng_words[4] = {words[0], words[1], words[2], words[3]};
         random_.set_state(rng_words);
         envs_.restore(state.at("envs"));
-        const auto observations = state.at("observations").get<std::vector<float>>();
-        detail::require(static_cast<index_t>(observations.size()) == observations_.size(),
-                        "checkpoint: observations have the wrong size");
+        const auto observations = read_value<std::vector<float>>(state.at("observations"), "observations");
+        detail::require<model_file_error>(static_cast<index_t>(observations.size()) == observations_.size(),
+                                          "observations have ", observations.size(), " values, this run has ",
+                                          observations_.size());
         std::copy(observations.begin(), observations.end(), observations_.data());
-        const auto codes = state.value("codes", std::vector<std::int32_t>());
-        detail::require(static_cast<index_t>(codes.size()) == codes_.size(), "checkpoint: codes have the wrong size");
+        const auto codes = state.contains("codes") ? read_value<std::vector<std::int32_t>>(state.at("codes"), "codes")
+                                                   : std::vector<std::int32_t>();
+        detail::require<model_file_error>(static_cast<index_t>(codes.size()) == codes_.size(), "codes have ",
+                                          codes.size(), " values, this run has ", codes_.size());
         std::copy(codes.begin(), codes.end(), codes_.data());
         if constexpr (k_open_columns) model_.extend_categories(envs_.categories());
-        episode_starts_ = state.at("episode_starts").get<std::vector<std::uint8_t>>();
-        detail::require(episode_starts_.size() == static_cast<std::size_t>(config_.n_envs),
-                        "checkpoint: episode_starts has the wrong size");
-        const auto returns = state.at("recent_returns").get<std::vector<double>>();
-        const auto lengths = state.at("recent_lengths").get<std::vector<double>>();
+        episode_starts_ = read_value<std::vector<std::uint8_t>>(state.at("episode_starts"), "episode_starts");
+        detail::require<model_file_error>(episode_starts_.size() == static_cast<std::size_t>(config_.n_envs),
+                                          "episode_starts has ", episode_starts_.size(), " values for ", config_.n_envs,
+                                          " environments");
+        for (const std::uint8_t start : episode_starts_)
+            detail::require<model_file_error>(start <= 1, "episode_starts holds ", int{start}, ", not 0 or 1");
+        const auto returns = read_value<std::vector<double>>(state.at("recent_returns"), "recent_returns");
+        const auto lengths = read_value<std::vector<double>>(state.at("recent_lengths"), "recent_lengths");
         recent_returns_.assign(returns.begin(), returns.end());
         recent_lengths_.assign(lengths.begin(), lengths.end());
-        const auto stats = state.at("last_stats").get<std::vector<double>>();
-        detail::require(stats.size() == 5, "checkpoint: last_stats needs 5 values");
+        const auto stats = read_value<std::vector<double>>(state.at("last_stats"), "last_stats");
+        detail::require<model_file_error>(stats.size() == 5, "last_stats needs 5 values, got ", stats.size());
         last_stats_ = {stats[0], stats[1], stats[2], stats[3], stats[4]};
         history_.clear();
         for (const auto& r : state.at("history")) {
-            const auto v = r.get<std::vector<double>>();
-            detail::require(v.size() == 12, "checkpoint: a progress record needs 12 values");
-            history_.push_back({static_cast<long long>(v[0]), v[1], v[2], v[3], v[4], static_cast<long long>(v[5]),
-                                static_cast<long long>(v[6]), v[7], v[8], v[9], v[10], v[11]});
+            const auto v = read_value<std::vector<double>>(r, "history[]");
+            detail::require<model_file_error>(v.size() == 12, "a progress record needs 12 values, got ", v.size());
+            const auto whole = [&](std::size_t k) { // counts stored as JSON integers, read exactly
+                detail::require<model_file_error>(v[k] >= 0 && v[k] == std::floor(v[k]) && v[k] < 0x1p62,
+                                                  "a progress record's count ", k, " is ", v[k]);
+                return static_cast<long long>(v[k]);
+            };
+            history_.push_back({whole(0), v[1], v[2], v[3], v[4], whole(5), whole(6), v[7], v[8], v[9], v[10], v[11]});
         }
         normalizer_ = state.at("normalizer").get<reward_normalizer>();
         if constexpr (k_gaussian) {
-            const auto log_std = state.at("log_std").get<std::vector<double>>();
-            detail::require(log_std.size() == dist_.log_std().size(), "checkpoint: log_std has the wrong size");
+            const auto log_std = read_value<std::vector<double>>(state.at("log_std"), "log_std");
+            detail::require<model_file_error>(log_std.size() == dist_.log_std().size(), "log_std has ", log_std.size(),
+                                              " values, the policy ", dist_.log_std().size());
             dist_.log_std() = log_std;
             log_std_adam_ = state.at("log_std_adam").get<adam_state>();
         }
