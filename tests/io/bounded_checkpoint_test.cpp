@@ -168,6 +168,11 @@ TEST_CASE("checkpoint files nested too deep or with duplicate keys fail with mod
         {"episode_starts holds 2", [](nlohmann::json& state) { state["episode_starts"][0] = 2; }},
         {"count 0 is 2.5", [](nlohmann::json& state) { state["history"][0][0] = 2.5; }},
         {"last_stats needs 5", [](nlohmann::json& state) { state["last_stats"].erase(0); }},
+        {"\"envs.lengths\"[0]", [](nlohmann::json& state) { state["envs"]["lengths"][0] = 1.5; }},
+        {"episode length -3", [](nlohmann::json& state) { state["envs"]["lengths"][0] = -3; }},
+        {"\"envs.started\"", [](nlohmann::json& state) { state["envs"]["started"] = 1; }},
+        {"\"envs.observations\"[1]", [](nlohmann::json& state) { state["envs"]["observations"][1] = 0.1; }},
+        {"normaliser's moments", [](nlohmann::json& state) { state["normalizer"]["returns"]["variance"] = -1.0; }},
     };
     for (const auto& [expected, change] : bad_states) {
         INFO(expected);

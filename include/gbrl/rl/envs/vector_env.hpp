@@ -3,6 +3,7 @@
 
 #include "gbrl/core/error.hpp"
 #include "gbrl/data/matrix.hpp"
+#include "gbrl/io/detail/json_reading.hpp"
 #include "gbrl/rl/envs/environment.hpp"
 #include "gbrl/rl/envs/observation_encoder.hpp"
 
@@ -191,8 +192,9 @@ template <environment Env> class vector_env {
                 {"started", started_}};
     }
 
-    /// Puts back what snapshot() saved; throws gbrl::value_error when it does not fit. Bytes are
-    /// trusted: a checkpoint guards them with a checksum.
+    /// Puts back what snapshot() saved; throws gbrl::value_error when it does not fit, and
+    /// gbrl::model_file_error for a number that is not exactly of its field's type (read_value). Bytes
+    /// are trusted: a checkpoint guards them with a checksum.
     void restore(const nlohmann::json& saved) {
         try {
             detail::require(saved.at("env").get<std::string>() == id(), "snapshot of ", saved.at("env").dump(),
@@ -207,10 +209,15 @@ template <environment Env> class vector_env {
             } else {
                 restore_bytes(saved.at("env_bytes").get<std::vector<std::string>>());
             }
-            returns_ = saved.at("returns").get<std::vector<double>>();
-            lengths_ = saved.at("lengths").get<std::vector<index_t>>();
-            const auto obs = saved.at("observations").get<std::vector<float>>();
-            const auto codes = saved.value("codes", std::vector<std::int32_t>());
+            using detail::read_value;
+            returns_ = read_value<std::vector<double>>(saved.at("returns"), "envs.returns");
+            lengths_ = read_value<std::vector<index_t>>(saved.at("lengths"), "envs.lengths");
+            for (const index_t length : lengths_)
+                detail::require(length >= 0, "snapshot episode length ", length, " is negative");
+            const auto obs = read_value<std::vector<float>>(saved.at("observations"), "envs.observations");
+            const auto codes = saved.contains("codes")
+                                   ? read_value<std::vector<std::int32_t>>(saved.at("codes"), "envs.codes")
+                                   : std::vector<std::int32_t>();
             detail::require(returns_.size() == envs_.size() && lengths_.size() == envs_.size() &&
                                 static_cast<index_t>(obs.size()) == result_.observations.size() &&
                                 static_cast<index_t>(codes.size()) == result_.codes.size(),
@@ -219,14 +226,14 @@ template <environment Env> class vector_env {
             std::copy(codes.begin(), codes.end(), result_.codes.data());
             if (saved.contains("categories"))
                 encoder_.restore_categories(category_dictionary::from_names(
-                    saved.at("categories").get<std::vector<std::vector<std::string>>>()));
+                    read_value<std::vector<std::vector<std::string>>>(saved.at("categories"), "envs.categories")));
             for (index_t i = 0; i < result_.codes.rows(); ++i)
                 for (index_t c = 0; c < result_.codes.cols(); ++c)
                     detail::require(result_.codes(i, c) >= 0 &&
                                         result_.codes(i, c) < encoder_.categories().size(static_cast<int>(c)),
                                     "snapshot code ", result_.codes(i, c), " of copy ", i, " is not in column ", c,
                                     "'s dictionary");
-            started_ = saved.at("started").get<bool>();
+            started_ = read_value<bool>(saved.at("started"), "envs.started");
         } catch (const nlohmann::json::exception& failure) {
             throw value_error(detail::concat("damaged environment snapshot: ", failure.what()));
         }

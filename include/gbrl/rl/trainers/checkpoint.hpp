@@ -323,7 +323,7 @@ Trainer load_checkpoint(const std::filesystem::path& folder, const on_policy_con
                                           " trees but the trainer state was saved with ", trees);
         try {
             trainer.restore_state(body.at("state"));
-        } catch (const model_file_error& failure) {
+        } catch (const error& failure) { // a damaged field, or one that does not fit this run
             throw model_file_error(detail::concat("checkpoint ", path.string(), ": trainer state: ", failure.what()));
         }
         return trainer;

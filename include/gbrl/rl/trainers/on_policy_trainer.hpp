@@ -231,13 +231,28 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
             };
             history_.push_back({whole(0), v[1], v[2], v[3], v[4], whole(5), whole(6), v[7], v[8], v[9], v[10], v[11]});
         }
-        normalizer_ = state.at("normalizer").get<reward_normalizer>();
+        normalizer_ = state.at("normalizer").get<reward_normalizer>(); // doubles only: converted exactly
+        const running_moments& moments = normalizer_.returns;
+        detail::require<model_file_error>(std::isfinite(moments.mean) && std::isfinite(moments.variance) &&
+                                              moments.variance >= 0 && moments.count > 0 &&
+                                              std::isfinite(moments.count),
+                                          "the reward normaliser's moments are not finite, or not positive");
+        detail::require<model_file_error>(normalizer_.discounted.empty() ||
+                                              normalizer_.discounted.size() == static_cast<std::size_t>(config_.n_envs),
+                                          "the reward normaliser has ", normalizer_.discounted.size(),
+                                          " running returns for ", config_.n_envs, " environments");
         if constexpr (k_gaussian) {
             const auto log_std = read_value<std::vector<double>>(state.at("log_std"), "log_std");
             detail::require<model_file_error>(log_std.size() == dist_.log_std().size(), "log_std has ", log_std.size(),
                                               " values, the policy ", dist_.log_std().size());
             dist_.log_std() = log_std;
-            log_std_adam_ = state.at("log_std_adam").get<adam_state>();
+            log_std_adam_ = state.at("log_std_adam").get<adam_state>(); // doubles convert exactly; then:
+            log_std_adam_.steps = read_value<long long>(state.at("log_std_adam").at("steps"), "log_std_adam.steps");
+            detail::require<model_file_error>(log_std_adam_.steps >= 0, "log_std_adam.steps is negative");
+            for (const auto* moment : {&log_std_adam_.first_moment, &log_std_adam_.second_moment})
+                detail::require<model_file_error>(moment->empty() || moment->size() == log_std.size(),
+                                                  "log_std_adam has ", moment->size(), " moments for ", log_std.size(),
+                                                  " log_std values");
         }
     }
 
