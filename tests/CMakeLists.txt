@@ -43,7 +43,8 @@ endfunction()
 gbrl_add_reference_test(rl.envs.gymnasium_parity env_parity)      # GBRL_ENV_REFERENCE_DIR
 gbrl_add_reference_test(rl.envs.minigrid_parity minigrid_parity)  # GBRL_MINIGRID_REFERENCE_DIR
 # The two rules themselves: a missing default folder skips (the message and exit 77, never a pass),
-# a missing folder that the variable names fails, naming the variable.
+# a missing folder that the variable names fails, naming the variable (Catch wraps long message lines,
+# so the pattern spans lines and holds no space).
 add_test(NAME rl.envs.reference_rule.missing_default
          COMMAND ${CMAKE_COMMAND} -E env --unset=GBRL_ENV_REFERENCE_DIR
                  GBRL_REFERENCE_DEFAULT_ROOT=${CMAKE_CURRENT_BINARY_DIR}/no-reference-data $<TARGET_FILE:gbrl_tests>
@@ -54,7 +55,7 @@ add_test(NAME rl.envs.reference_rule.missing_named
          COMMAND ${CMAKE_COMMAND} -E env GBRL_ENV_REFERENCE_DIR=${CMAKE_CURRENT_BINARY_DIR}/no-reference-data
                  $<TARGET_FILE:gbrl_tests> [env_parity])
 set_tests_properties(rl.envs.reference_rule.missing_named PROPERTIES
-                     PASS_REGULAR_EXPRESSION "FAILED.*from GBRL_ENV_REFERENCE_DIR" LABELS reference)
+                     PASS_REGULAR_EXPRESSION "FAILED.*GBRL_ENV_REFERENCE_DIR\\)" LABELS reference)
 # The C export compiled with the system C compiler ($CC, else cc, gcc or clang on PATH) and compared with
 # the library: hidden Catch cases in one CTest entry, skipped (77) where no C compiler is found.
 add_test(NAME export.c_compiled COMMAND gbrl_tests "[c_compiled]")
