@@ -98,12 +98,13 @@ template <class Ensemble> Ensemble from_json_document(const nlohmann::json& docu
     expect("generator", Ensemble::generator_type::name);
     expect("leaf_rule", Ensemble::leaf_rule_type::name);
 
-    const auto settings = detail::read_settings(detail::field(body, "settings"), version);
+    auto settings = detail::read_settings(detail::field(body, "settings"), version);
     try { // the limits on sizes come first, before anything is allocated by them (docs/file-format.md)
         settings.validate();
     } catch (const error& failure) {
         throw model_file_error(detail::concat("model file: invalid settings: ", failure.what()));
     }
+    settings.n_threads = 0; // an old file's count, checked above, belongs to the machine that saved it
     const auto bias = read_field<std::vector<float>>(body, "bias");
     const auto names = read_field<std::vector<std::vector<std::string>>>(body, "categories");
     try {

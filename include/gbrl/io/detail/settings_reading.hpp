@@ -38,8 +38,8 @@ inline nlohmann::json stored_settings(const ensemble_settings& settings) {
     return object;
 }
 
-/// The settings stored in a model file of the given version, not yet validated; n_threads is 0 (all
-/// the machine's threads) whatever an older file held.
+/// The settings stored in a model file of the given version, not yet validated; n_threads is what an
+/// older file held (0 in version 3), for validate() to check before the loader drops it.
 inline ensemble_settings read_settings(const nlohmann::json& object, int version) {
     const bool with_threads = version <= k_last_version_with_threads;
     if (with_threads)
@@ -70,13 +70,6 @@ inline ensemble_settings read_settings(const nlohmann::json& object, int version
     // reader does not know would show here (and in every round-trip test) instead of being dropped.
     require<model_file_error>((with_threads ? nlohmann::json(settings) : stored_settings(settings)) == object,
                               "model file: the settings do not read back as stored");
-    // An old file's thread count is checked like every field (a damaged value is refused), then dropped.
-    require<model_file_error>(settings.n_threads >= 0, "model file: invalid settings: n_threads must be >= 0, got ",
-                              settings.n_threads);
-    require<model_file_error>(settings.n_threads <= k_max_threads,
-                              "model file: invalid settings: n_threads must be at most ", k_max_threads, ", got ",
-                              settings.n_threads);
-    settings.n_threads = 0;
     return settings;
 }
 
