@@ -72,6 +72,31 @@ if(GBRL_ENABLE_CUDA)
   endif()
 endif()
 
+# --- Box2D: the lunar landers, through the INTERFACE target gbrl::box2d_envs --------------------------
+# LunarLander-v2 and LunarLanderContinuous-v2 need Box2D 2.4 (Debian: libbox2d-dev). Where it is found,
+# gbrl::box2d_envs links it and defines GBRL_HAS_BOX2D, which registers both ids; elsewhere they are
+# not built, and asking for one says so. The core library stays header-only and needs no Box2D.
+option(GBRL_ENABLE_BOX2D "Build the Box2D environments (LunarLander) where Box2D 2.4 is found" ON)
+set(GBRL_HAS_BOX2D OFF)
+if(GBRL_ENABLE_BOX2D)
+  find_package(box2d 2.4 CONFIG QUIET)
+  if(box2d_FOUND)
+    set(GBRL_HAS_BOX2D ON)
+    add_library(gbrl_box2d_envs INTERFACE)
+    add_library(gbrl::box2d_envs ALIAS gbrl_box2d_envs)
+    set_target_properties(gbrl_box2d_envs PROPERTIES EXPORT_NAME box2d_envs)
+    target_link_libraries(gbrl_box2d_envs INTERFACE gbrl box2d::box2d)
+    target_compile_definitions(gbrl_box2d_envs INTERFACE GBRL_HAS_BOX2D)
+    message(STATUS "gbrl: Box2D ${box2d_VERSION} found; LunarLander-v2 and LunarLanderContinuous-v2 are built "
+                   "(gbrl::box2d_envs)")
+  else()
+    message(STATUS "gbrl: Box2D 2.4 not found (Debian: libbox2d-dev); LunarLander-v2 and "
+                   "LunarLanderContinuous-v2 are not built")
+  endif()
+else()
+  message(STATUS "gbrl: GBRL_ENABLE_BOX2D is OFF; LunarLander-v2 and LunarLanderContinuous-v2 are not built")
+endif()
+
 # Warnings for gbrl's own programs only; consumers never inherit them.
 add_library(gbrl_warnings INTERFACE)
 target_compile_options(gbrl_warnings INTERFACE $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow>)
@@ -108,6 +133,9 @@ if(GBRL_INSTALL)
   install(TARGETS gbrl EXPORT gbrlTargets)
   if(GBRL_HAS_CUDA)
     install(TARGETS gbrl_cuda EXPORT gbrlTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  endif()
+  if(GBRL_HAS_BOX2D)
+    install(TARGETS gbrl_box2d_envs EXPORT gbrlTargets)
   endif()
   install(DIRECTORY include/gbrl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
   set(GBRL_CMAKE_DIR ${CMAKE_INSTALL_DATADIR}/cmake/gbrl)

@@ -21,6 +21,9 @@ add_executable(gbrl_train gbrl_train/main.cpp gbrl_train/run_oblivious_cosine.cp
                           gbrl_train/run_greedy_cosine.cpp gbrl_train/run_greedy_l2.cpp)
 target_include_directories(gbrl_train PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gbrl_train_generated)
 target_link_libraries(gbrl_train PRIVATE gbrl::gbrl gbrl_warnings CLI11::CLI11)
+if(TARGET gbrl::box2d_envs) # LunarLander-v2, LunarLanderContinuous-v2
+  target_link_libraries(gbrl_train PRIVATE gbrl::box2d_envs)
+endif()
 if(TARGET gbrl::cuda) # --device cuda
   target_sources(gbrl_train PRIVATE gbrl_train/run_cuda.cpp)
   target_link_libraries(gbrl_train PRIVATE gbrl::cuda)
@@ -39,3 +42,6 @@ add_custom_target(run_supervised_example COMMAND supervised_regression ${CMAKE_B
 # (docs/explain.md).
 add_executable(gbrl_explain gbrl_explain/main.cpp)
 target_link_libraries(gbrl_explain PRIVATE gbrl::gbrl gbrl_warnings CLI11::CLI11)
+if(TARGET gbrl::box2d_envs)
+  target_link_libraries(gbrl_explain PRIVATE gbrl::box2d_envs)
+endif()

@@ -12,6 +12,9 @@ add_executable(gbrl_tests ${GBRL_TEST_SOURCES})
 # Shared helpers: #include "support/test_support.hpp" (the glob above takes only *_test.cpp).
 target_include_directories(gbrl_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(gbrl_tests PRIVATE gbrl_test_main gbrl::gbrl gbrl_warnings Catch2::Catch2)
+if(TARGET gbrl::box2d_envs) # the lunar landers' tests (rl/envs/lunar_lander_test.cpp is empty without)
+  target_link_libraries(gbrl_tests PRIVATE gbrl::box2d_envs)
+endif()
 catch_discover_tests(gbrl_tests)
 
 # Sanitizer suites (.ci/sanitize; docs/reliability.md says why these files): never built by default,
@@ -42,6 +45,22 @@ function(gbrl_add_reference_test name tag)
 endfunction()
 gbrl_add_reference_test(rl.envs.gymnasium_parity env_parity)      # GBRL_ENV_REFERENCE_DIR
 gbrl_add_reference_test(rl.envs.minigrid_parity minigrid_parity)  # GBRL_MINIGRID_REFERENCE_DIR
+if(TARGET gbrl::box2d_envs)
+  gbrl_add_reference_test(rl.envs.lunarlander_parity lunar_parity) # GBRL_LUNARLANDER_REFERENCE_DIR
+  # Its folder rules, as for the classic-control files below: a missing default skips, a missing named
+  # folder fails.
+  add_test(NAME rl.envs.lunarlander_parity.missing_default
+           COMMAND ${CMAKE_COMMAND} -E env --unset=GBRL_LUNARLANDER_REFERENCE_DIR
+                   GBRL_REFERENCE_DEFAULT_ROOT=${CMAKE_CURRENT_BINARY_DIR}/no-reference-data
+                   $<TARGET_FILE:gbrl_tests> [lunar_parity])
+  set_tests_properties(rl.envs.lunarlander_parity.missing_default PROPERTIES
+                       PASS_REGULAR_EXPRESSION "SKIPPED, no reference folder at .*no-reference-data" LABELS reference)
+  add_test(NAME rl.envs.lunarlander_parity.missing_named
+           COMMAND ${CMAKE_COMMAND} -E env GBRL_LUNARLANDER_REFERENCE_DIR=${CMAKE_CURRENT_BINARY_DIR}/no-reference-data
+                   $<TARGET_FILE:gbrl_tests> [lunar_parity])
+  set_tests_properties(rl.envs.lunarlander_parity.missing_named PROPERTIES
+                       PASS_REGULAR_EXPRESSION "FAILED.*GBRL_LUNARLANDER_REFERENCE_DIR\\)" LABELS reference)
+endif()
 # The two rules themselves: a missing default folder skips (the message and exit 77, never a pass),
 # a missing folder that the variable names fails, naming the variable (Catch wraps long message lines,
 # so the pattern spans lines and holds no space).

@@ -67,3 +67,14 @@ gbrl_train_error_test(negative_steps "--steps=-5" "--steps must be positive")
 gbrl_train_error_test(negative_eval_episodes "--eval-episodes=-1" "--eval-episodes must be >= 0")
 gbrl_train_error_test(unknown_flag "--bogus" "bogus")
 set_tests_properties(gbrl_train.short_run_and_resume PROPERTIES TIMEOUT 120)
+
+# The lunar lander (Box2D) through gbrl_train with the paper's A2C preset (32 x 5 steps a rollout),
+# checkpointed and resumed; where Box2D is not built, asking for it is a clear error.
+if(TARGET gbrl::box2d_envs)
+  add_test(NAME gbrl_train.lunarlander_a2c_short_run_and_resume
+           COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:gbrl_train> -DWORKDIR=${work} -DENV_ID=LunarLander-v2
+                   -DALGO=a2c -DSTEPS=3200 -DRUN=lunarlander_a2c -P ${CMAKE_CURRENT_SOURCE_DIR}/train_and_resume.cmake)
+  set_tests_properties(gbrl_train.lunarlander_a2c_short_run_and_resume PROPERTIES TIMEOUT 300)
+else()
+  gbrl_train_error_test(lunarlander_without_box2d "--env LunarLander-v2" "built without Box2D")
+endif()

@@ -530,7 +530,13 @@ TEST_CASE("spaces contain exactly their members", "[rl][envs][spaces]") {
 }
 
 TEST_CASE("the registry maps every Gymnasium id to its environment type", "[rl][envs][registry]") {
+#if defined(GBRL_HAS_BOX2D)
+    CHECK(gbrl::environment_ids().size() == 7); // and LunarLander-v2, LunarLanderContinuous-v2
+#else
     CHECK(gbrl::environment_ids().size() == 5);
+    CHECK_THROWS_WITH(gbrl::visit_environment("LunarLander-v2", [](auto) { return 0; }),
+                      Catch::Contains("built without Box2D"));
+#endif
     for (const auto id : gbrl::environment_ids()) {
         const auto found = gbrl::visit_environment(id, []<class Env>(std::type_identity<Env>) {
             // The registered form: gym.make(id) is time_limit<Env>{}.

@@ -11,3 +11,6 @@
 #include "gbrl/rl/envs/spaces.hpp"
 #include "gbrl/rl/envs/time_limit.hpp"
 #include "gbrl/rl/envs/vector_env.hpp"
+#if defined(GBRL_HAS_BOX2D)
+#include "gbrl/rl/envs/lunar_lander.hpp" // needs Box2D (gbrl::box2d_envs)
+#endif
