@@ -46,8 +46,8 @@ nlohmann::json builtin_config(const std::string& env, const std::string& algo) {
                 config["env"] = env;
                 return config;
             }
-    throw gbrl::value_error(
-        gbrl::detail::concat("no built-in config for algorithm \"", algo, "\" on ", env, "; algorithms: ppo, a2c"));
+    throw gbrl::value_error(gbrl::detail::concat("no built-in config for algorithm \"", algo, "\" on ", env,
+                                                 "; algorithms: ppo, a2c, awr"));
 }
 
 /// Applies key=value; the value is read as JSON (numbers, true/false) or else taken as a string.
@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
                    "Pendulum-v1, or a MiniGrid task (MiniGrid-DoorKey-5x5-v0, MiniGrid-Empty-Random-5x5-v0, "
                    "MiniGrid-Fetch-5x5-N2-v0, MiniGrid-GoToDoor-5x5-v0, MiniGrid-FourRooms-v0, ...)")
         ->capture_default_str();
-    app.add_option("--algo", algo, "ppo or a2c")->capture_default_str();
+    app.add_option("--algo", algo, "ppo, a2c or awr")->capture_default_str();
     app.add_option("--config", config_path, "JSON config file replacing the built-in one for --env and --algo");
     app.add_option("--seed", seed, "random seed (default: the config's)");
     app.add_option("--steps", steps, "environment steps to train for (default: the config's total_steps)");

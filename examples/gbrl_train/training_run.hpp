@@ -111,6 +111,7 @@ template <class Ensemble> int run_with(const gbrl::rl::on_policy_config& config,
                 return run(std::type_identity<gbrl::rl::separate_actor_critic<Ensemble>>{});
             };
             if (config.algo == "ppo") return dispatch_model(gbrl::rl::ppo_of(config));
+            if (config.algo == "awr") return dispatch_model(gbrl::rl::awr_of(config));
             return dispatch_model(gbrl::rl::a2c_of(config));
         };
         if constexpr (gbrl::has_discrete_actions<Env>)

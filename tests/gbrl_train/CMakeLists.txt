@@ -21,7 +21,16 @@ add_test(NAME gbrl_train.minigrid_ppo_short_run_and_resume
 add_test(NAME gbrl_train.minigrid_a2c_short_run_and_resume
          COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:gbrl_train> -DWORKDIR=${work} -DENV_ID=MiniGrid-Fetch-5x5-N2-v0
                  -DALGO=a2c -DSTEPS=2560 -DRUN=minigrid_a2c -P ${CMAKE_CURRENT_SOURCE_DIR}/train_and_resume.cmake)
+# AWR (off-policy): the reference's presets, a training phase every 2000 (MiniGrid 1500) steps after the
+# first 1000; the resumed run restores its replay buffer.
+add_test(NAME gbrl_train.awr_short_run_and_resume
+         COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:gbrl_train> -DWORKDIR=${work} -DENV_ID=CartPole-v1
+                 -DALGO=awr -DSTEPS=4000 -DRUN=awr -P ${CMAKE_CURRENT_SOURCE_DIR}/train_and_resume.cmake)
+add_test(NAME gbrl_train.minigrid_awr_short_run_and_resume
+         COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:gbrl_train> -DWORKDIR=${work} -DENV_ID=MiniGrid-DoorKey-5x5-v0
+                 -DALGO=awr -DSTEPS=3000 -DRUN=minigrid_awr -P ${CMAKE_CURRENT_SOURCE_DIR}/train_and_resume.cmake)
 set_tests_properties(gbrl_train.minigrid_ppo_short_run_and_resume gbrl_train.minigrid_a2c_short_run_and_resume
+                     gbrl_train.awr_short_run_and_resume gbrl_train.minigrid_awr_short_run_and_resume
                      PROPERTIES TIMEOUT 300)
 
 # Checkpoints survive SIGKILL at any moment: 34 runs killed (inside checkpoint writes through the test

@@ -119,7 +119,7 @@ TEST_CASE("gaussian log-prob gradients in the mean and the log std equal finite 
                 }
 
                 // log_std is a double parameter vector: perturb a copy of the distribution.
-                dist.log_prob_log_std_gradient(mean.data(), action.data(), analytic.data());
+                dist.log_prob_parameter_gradient(mean.data(), action.data(), analytic.data());
                 const double h = k_fd_step;
                 for (std::size_t k = 0; k < analytic.size(); ++k) {
                     gbrl::rl::diag_gaussian up = dist;

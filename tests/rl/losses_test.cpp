@@ -17,6 +17,7 @@
 #include <gbrl/rl/distributions/diag_gaussian.hpp>
 #include <gbrl/rl/losses/a2c.hpp>
 #include <gbrl/rl/losses/actor_critic_loss.hpp>
+#include <gbrl/rl/losses/awr.hpp>
 #include <gbrl/rl/losses/loss_batch.hpp>
 #include <gbrl/rl/losses/ppo.hpp>
 
@@ -144,6 +145,8 @@ std::vector<gbrl::rl::ppo> ppo_losses() {
     return out;
 }
 std::vector<gbrl::rl::a2c> a2c_losses() { return {{0.0, k_vf_coef}, {0.01, k_vf_coef}}; }
+/// AWR with a beta and bound that leave some weights below the bound and clip others.
+std::vector<gbrl::rl::awr> awr_losses() { return {{0.5, 3.0, 0.0, 0.56}, {0.05, 20.0, 0.01, 0.56}}; }
 
 /// The distributions under test: categorical over 3 actions and a 2-D Gaussian with unequal log stds.
 gbrl::rl::categorical categorical_3() { return gbrl::rl::categorical(3); }
@@ -197,15 +200,16 @@ template <class Loss> void check_log_std_gradient(const Loss& loss, gbrl::rng& r
     const gbrl::rl::diag_gaussian dist = gaussian_2();
     const minibatch b = make_minibatch(dist, random);
     const gbrl::rl::loss_gradients g = gbrl::rl::compute_loss_gradients(loss, dist, b.view());
-    REQUIRE(g.log_std.size() == 2);
+    REQUIRE(g.distribution_parameters.size() == 2);
     for (std::size_t k = 0; k < 2; ++k) {
         gbrl::rl::diag_gaussian up = dist;
         gbrl::rl::diag_gaussian down = dist;
         up.log_std()[k] += k_fd_step;
         down.log_std()[k] -= k_fd_step;
         const double fd = (mean_loss(loss, up, b) - mean_loss(loss, down, b)) / (up.log_std()[k] - down.log_std()[k]);
-        INFO(describe(loss) << ", log_std " << k << ": analytic " << g.log_std[k] << ", finite difference " << fd);
-        CHECK(fd_close(g.log_std[k], fd));
+        INFO(describe(loss) << ", log_std " << k << ": analytic " << g.distribution_parameters[k]
+                            << ", finite difference " << fd);
+        CHECK(fd_close(g.distribution_parameters[k], fd));
     }
 }
 
@@ -268,6 +272,16 @@ TEST_CASE("a2c per-sample gradients equal finite differences of the per-sample l
     }
 }
 
+TEST_CASE("awr per-sample gradients equal finite differences of the per-sample loss", "[rl][losses][awr]") {
+    gbrl::rng random(26);
+    for (const gbrl::rl::awr& loss : awr_losses()) {
+        check_per_sample_gradients(loss, categorical_3(), random);
+        check_per_sample_gradients(loss, gaussian_2(), random);
+        check_mean_gradients(loss, categorical_3(), random);
+        check_log_std_gradient(loss, random);
+    }
+}
+
 TEST_CASE("per-sample gradients are B times the finite-difference gradient of the mean minibatch loss",
           "[rl][losses][ppo][a2c]") {
     gbrl::rng random(23);
@@ -288,7 +302,7 @@ TEST_CASE("the gaussian log_std gradient equals the finite difference of the mea
     // Other distributions have no log_std gradient.
     const gbrl::rl::categorical dist = categorical_3();
     const minibatch b = make_minibatch(dist, random);
-    CHECK(gbrl::rl::compute_loss_gradients(gbrl::rl::ppo{}, dist, b.view()).log_std.empty());
+    CHECK(gbrl::rl::compute_loss_gradients(gbrl::rl::ppo{}, dist, b.view()).distribution_parameters.empty());
 }
 
 TEST_CASE("loss statistics equal their direct computation", "[rl][losses][ppo][a2c]") {

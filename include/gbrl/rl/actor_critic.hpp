@@ -144,6 +144,8 @@ template <class Ensemble> class shared_actor_critic {
         return adopt_cache(numeric, code_matrix(numeric.rows(), 0), raw_outputs);
     }
     void update(cache_type& cache) const { model_.update(cache.outputs); }
+    /// Every row's outputs as the cache holds them, [policy outputs, value].
+    [[nodiscard]] row_matrix outputs(const cache_type& cache) const { return cache.outputs.predictions(); }
     [[nodiscard]] actor_critic_outputs gather(const cache_type& cache, std::span<const std::int32_t> rows) const {
         return split(gather_rows(cache.outputs.predictions(), rows));
     }
@@ -268,6 +270,13 @@ template <class Ensemble> class separate_actor_critic {
     void update(cache_type& cache) const {
         policy_.update(cache.policy);
         value_.update(cache.value);
+    }
+    /// Every row's outputs as the caches hold them, [policy outputs, value].
+    [[nodiscard]] row_matrix outputs(const cache_type& cache) const {
+        row_matrix out(cache.policy.rows(), settings_.n_policy_outputs + 1);
+        out.leftCols(settings_.n_policy_outputs) = cache.policy.predictions();
+        out.rightCols(1) = cache.value.predictions();
+        return out;
     }
     [[nodiscard]] actor_critic_outputs gather(const cache_type& cache, std::span<const std::int32_t> rows) const {
         actor_critic_outputs out{row_matrix(static_cast<index_t>(rows.size()), settings_.n_policy_outputs),

@@ -56,14 +56,21 @@ class diag_gaussian {
     void entropy_gradient(const float*, double* out) const {
         for (std::size_t k = 0; k < log_std_.size(); ++k) out[k] = 0;
     }
+    // Its trainable parameters (parameterized_distribution): log_std.
+    static constexpr std::string_view parameters_name = "log_std";
+    [[nodiscard]] const std::vector<double>& parameters() const { return log_std_; }
+    std::vector<double>& parameters() { return log_std_; }
     /// d log p / d log_std, action_dim() values.
-    void log_prob_log_std_gradient(const float* mean, const float* action, double* out) const {
+    void log_prob_parameter_gradient(const float* mean, const float* action, double* out) const {
         for (std::size_t k = 0; k < log_std_.size(); ++k) {
             const double z = (action[k] - mean[k]) * std::exp(-log_std_[k]);
             out[k] = z * z - 1;
         }
     }
-
+    /// d entropy / d log_std_k = 1 for every k.
+    void entropy_parameter_gradient(const float*, double* out) const {
+        for (std::size_t k = 0; k < log_std_.size(); ++k) out[k] = 1;
+    }
     /// Box-Muller on gbrl::rng, so samples are the same on every platform.
     static double standard_normal(rng& random) {
         const double u1 = 1.0 - random.uniform(); // in (0, 1]
@@ -76,6 +83,6 @@ class diag_gaussian {
     std::vector<double> log_std_;
 };
 
-static_assert(distribution<diag_gaussian>);
+static_assert(parameterized_distribution<diag_gaussian>);
 
 } // namespace gbrl::rl

@@ -8,6 +8,7 @@
 
 #include <concepts>
 #include <string_view>
+#include <vector>
 
 namespace gbrl::rl {
 
@@ -25,6 +26,21 @@ concept distribution = requires(const D& dist, D& mutable_dist, const float* par
     { dist.log_prob_gradient(params, action, out_double) } -> std::same_as<void>;
     /// d entropy / d params, n_params() values.
     { dist.entropy_gradient(params, out_double) } -> std::same_as<void>;
+};
+
+/// A distribution with trainable parameters of its own besides the trees' outputs (the Gaussian's
+/// state-independent log_std): the trainer keeps them, steps them by Adam on the mean loss's
+/// gradient, and saves them in checkpoints under parameters_name.
+template <class D>
+concept parameterized_distribution = distribution<D> &&
+    requires(const D& dist, D& mutable_dist, const float* params, const float* action, double* out_double) {
+    { D::parameters_name } -> std::convertible_to<std::string_view>;
+    { dist.parameters() } -> std::same_as<const std::vector<double>&>;
+    { mutable_dist.parameters() } -> std::same_as<std::vector<double>&>;
+    /// d log_prob / d parameters, parameters().size() values.
+    { dist.log_prob_parameter_gradient(params, action, out_double) } -> std::same_as<void>;
+    /// d entropy / d parameters, parameters().size() values.
+    { dist.entropy_parameter_gradient(params, out_double) } -> std::same_as<void>;
 };
 
 } // namespace gbrl::rl

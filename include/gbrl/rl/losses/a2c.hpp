@@ -14,6 +14,7 @@ namespace gbrl::rl {
 /// (derivative 2 (V - R)), as in the reference.
 struct a2c {
     static constexpr std::string_view name = "a2c";
+    using update_rule = whole_rollout;
     double ent_coef = 0;
     double vf_coef = 0.5;
 

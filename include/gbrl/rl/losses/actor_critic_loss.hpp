@@ -3,13 +3,14 @@
 // gradients.
 //
 // A loss is a sum over samples of policy_term(log_prob) + vf_coef * value_term(V) - ent_coef *
-// entropy. A loss policy supplies the two per-sample terms with their derivatives; everything
-// else (distribution derivatives, entropy, log_std, statistics) is shared here, so PPO and A2C
-// differ only where their formulas differ.
+// entropy. A loss policy supplies the two per-sample terms with their derivatives, and names the
+// update rule that says what the algorithm does with its data (update_rules.hpp); everything else
+// (distribution derivatives, entropy, the distribution's own parameters, statistics) is shared here,
+// so PPO, A2C and AWR differ only where their formulas differ.
 
-#include "gbrl/rl/distributions/diag_gaussian.hpp"
 #include "gbrl/rl/distributions/distribution.hpp"
 #include "gbrl/rl/losses/loss_batch.hpp"
+#include "gbrl/rl/trainers/update_rules.hpp"
 
 #include <cmath>
 #include <concepts>
@@ -39,6 +40,7 @@ concept actor_critic_loss = requires(const L& loss, double x) {
     { loss.value_term(x, x, x) } -> std::same_as<term>;                ///< (value, old_value, return)
     { loss.ent_coef } -> std::convertible_to<double>;
     { loss.vf_coef } -> std::convertible_to<double>;
+    requires update_rule<typename L::update_rule>;
 };
 
 /// Per-sample gradients of the loss for a minibatch (see loss_gradients).
@@ -46,14 +48,16 @@ template <actor_critic_loss Loss, distribution Dist>
 loss_gradients compute_loss_gradients(const Loss& loss, const Dist& dist, const loss_batch& batch) {
     const auto n = static_cast<index_t>(batch.values.size());
     const int n_params = dist.n_params();
-    constexpr bool k_gaussian = std::is_same_v<Dist, diag_gaussian>;
+    constexpr bool k_own_parameters = parameterized_distribution<Dist>;
     loss_gradients out;
     out.policy.resize(n, n_params);
     out.value.resize(static_cast<std::size_t>(n));
-    if constexpr (k_gaussian) out.log_std.assign(static_cast<std::size_t>(dist.action_dim()), 0.0);
+    std::size_t n_own = 0;
+    if constexpr (k_own_parameters) n_own = dist.parameters().size();
+    out.distribution_parameters.assign(n_own, 0.0);
     std::vector<double> d_log_prob(static_cast<std::size_t>(n_params));
     std::vector<double> d_entropy(static_cast<std::size_t>(n_params));
-    std::vector<double> d_log_std(static_cast<std::size_t>(dist.action_dim()));
+    std::vector<double> d_own_log_prob(n_own), d_own_entropy(n_own);
     loss_statistics& stats = out.statistics;
 
     for (index_t i = 0; i < n; ++i) {
@@ -79,11 +83,13 @@ loss_gradients compute_loss_gradients(const Loss& loss, const Dist& dist, const 
             out.policy(i, k) = static_cast<float>(policy.value.derivative * d_log_prob[static_cast<std::size_t>(k)] -
                                                   loss.ent_coef * d_entropy[static_cast<std::size_t>(k)]);
         out.value[s] = static_cast<float>(loss.vf_coef * value.derivative);
-        if constexpr (k_gaussian) {
-            // d entropy / d log_std_k = 1 for every k.
-            dist.log_prob_log_std_gradient(params, action, d_log_std.data());
-            for (std::size_t k = 0; k < d_log_std.size(); ++k)
-                out.log_std[k] += (policy.value.derivative * d_log_std[k] - loss.ent_coef) / static_cast<double>(n);
+        if constexpr (k_own_parameters) {
+            dist.log_prob_parameter_gradient(params, action, d_own_log_prob.data());
+            dist.entropy_parameter_gradient(params, d_own_entropy.data());
+            for (std::size_t k = 0; k < n_own; ++k)
+                out.distribution_parameters[k] +=
+                    (policy.value.derivative * d_own_log_prob[k] - loss.ent_coef * d_own_entropy[k]) /
+                    static_cast<double>(n);
         }
 
         stats.policy_loss += policy.value.loss;

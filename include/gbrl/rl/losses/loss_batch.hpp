@@ -31,11 +31,11 @@ struct loss_statistics {
 
 /// Per-sample gradients of the minibatch loss (each sample's own term, i.e. B times the gradient of
 /// the mean) with respect to the policy outputs and the value, plus the gradient of the mean loss
-/// with respect to a Gaussian policy's log_std (empty for other distributions).
+/// with respect to the distribution's own parameters (a Gaussian's log_std; empty for others).
 struct loss_gradients {
-    row_matrix policy;           ///< B x n_params
-    std::vector<float> value;    ///< B
-    std::vector<double> log_std; ///< action_dim, or empty
+    row_matrix policy;                           ///< B x n_params
+    std::vector<float> value;                    ///< B
+    std::vector<double> distribution_parameters; ///< the distribution's parameters().size(), or empty
     loss_statistics statistics;
 };
 

@@ -17,6 +17,7 @@ namespace gbrl::rl {
 /// V_clipped = V_old + clip(V - V_old, -eps_v, eps_v).
 struct ppo {
     static constexpr std::string_view name = "ppo";
+    using update_rule = shuffled_epochs;
     double clip_range = 0.2;
     double clip_range_vf = 0; ///< 0: no value clipping
     double ent_coef = 0;

@@ -1,9 +1,11 @@
 #pragma once
-// The library types an on_policy_config describes: the actor-critic settings and the losses.
+// The library types an on_policy_config describes: the actor-critic settings and the losses (each
+// loss names its update rule, which reads its own settings from the config).
 
 #include "gbrl/rl/actor_critic.hpp"
 #include "gbrl/rl/envs/environment.hpp"
 #include "gbrl/rl/losses/a2c.hpp"
+#include "gbrl/rl/losses/awr.hpp"
 #include "gbrl/rl/losses/ppo.hpp"
 #include "gbrl/rl/trainers/on_policy_config.hpp"
 
@@ -50,6 +52,16 @@ inline ppo ppo_of(const on_policy_config& config) {
 
 inline a2c a2c_of(const on_policy_config& config) {
     a2c loss;
+    loss.ent_coef = config.ent_coef;
+    loss.vf_coef = config.vf_coef;
+    loss.validate();
+    return loss;
+}
+
+inline awr awr_of(const on_policy_config& config) {
+    awr loss;
+    loss.beta = config.awr_beta;
+    loss.weights_max = config.weights_max;
     loss.ent_coef = config.ent_coef;
     loss.vf_coef = config.vf_coef;
     loss.validate();

@@ -1,5 +1,5 @@
 #pragma once
-// Every setting of an on-policy run (PPO or A2C), with the paper's CartPole-v1 PPO values as
+// Every setting of a training run (PPO, A2C or AWR), with the paper's CartPole-v1 PPO values as
 // defaults; examples/configs/ holds the per-environment files.
 
 #include "gbrl/core/config.hpp"
@@ -14,7 +14,7 @@ namespace gbrl::rl {
 
 struct on_policy_config {
     std::string env = "CartPole-v1";
-    std::string algo = "ppo";            ///< ppo | a2c
+    std::string algo = "ppo";            ///< ppo | a2c | awr
     std::string actor_critic = "shared"; ///< shared | separate
     std::string learner = "oblivious";   ///< oblivious | greedy
     std::string criterion = "cosine";    ///< cosine | l2
@@ -24,8 +24,17 @@ struct on_policy_config {
     static constexpr long long k_max_rollout_steps = 1LL << 24;
     int n_envs = 8;
     int n_steps = 128;
-    int batch_size = 64; ///< PPO minibatch; A2C always uses the whole rollout
+    int batch_size = 64; ///< PPO's and AWR's minibatch; A2C always uses the whole rollout
     int n_epochs = 1;    ///< PPO epochs per rollout; A2C uses 1
+    // AWR (off-policy; the reference's defaults): a FIFO replay buffer, a training phase every
+    // train_freq environment steps (all copies) once learning_starts steps were taken, each phase
+    // gradient_steps minibatches sampled with replacement; weights min(exp(A / awr_beta), weights_max).
+    long long buffer_size = 50000;
+    int train_freq = 2000;
+    long long learning_starts = 1000;
+    int gradient_steps = 150;
+    double awr_beta = 0.05;
+    double weights_max = 20;
     double gamma = 0.98;
     double gae_lambda = 0.8;
     bool normalize_advantage = true;
@@ -57,7 +66,8 @@ struct on_policy_config {
         auto non_negative = [](const char* name, double value) {
             detail::require(std::isfinite(value) && value >= 0, "setting ", name, " must be >= 0, got ", value);
         };
-        detail::require(algo == "ppo" || algo == "a2c", "setting algo must be ppo or a2c, got \"", algo, "\"");
+        detail::require(algo == "ppo" || algo == "a2c" || algo == "awr", "setting algo must be ppo, a2c or awr, got \"",
+                        algo, "\"");
         detail::require(actor_critic == "shared" || actor_critic == "separate",
                         "setting actor_critic must be shared or separate, got \"", actor_critic, "\"");
         detail::require(learner == "oblivious" || learner == "greedy",
@@ -75,6 +85,16 @@ struct on_policy_config {
         positive("batch_size", batch_size);
         positive("n_epochs", n_epochs);
         positive("total_steps", static_cast<double>(total_steps));
+        positive("buffer_size", static_cast<double>(buffer_size));
+        detail::require(buffer_size <= k_max_rollout_steps, "setting buffer_size must be at most ", k_max_rollout_steps,
+                        ", got ", buffer_size);
+        positive("train_freq", train_freq);
+        detail::require(train_freq <= k_max_rollout_steps, "setting train_freq must be at most ", k_max_rollout_steps,
+                        ", got ", train_freq);
+        non_negative("learning_starts", static_cast<double>(learning_starts));
+        positive("gradient_steps", gradient_steps);
+        positive("awr_beta", awr_beta);
+        positive("weights_max", weights_max);
         detail::require(gamma > 0 && gamma <= 1, "setting gamma must be in (0, 1], got ", gamma);
         detail::require(gae_lambda >= 0 && gae_lambda <= 1, "setting gae_lambda must be in [0, 1], got ", gae_lambda);
         positive("clip_range", clip_range);
@@ -100,10 +120,11 @@ struct on_policy_config {
     NLOHMANN_DEFINE_TYPE_INTRUSIVE_WITH_DEFAULT(on_policy_config, env, algo, actor_critic, learner, criterion,
                                                 max_depth, n_bins, n_envs, n_steps, batch_size, n_epochs, gamma,
                                                 gae_lambda, normalize_advantage, clip_range, clip_range_vf, ent_coef,
-                                                vf_coef, policy_lr, value_lr, max_policy_grad_norm, max_value_grad_norm,
-                                                log_std_init, log_std_lr, log_std_lr_final, normalize_reward,
-                                                total_steps, seed, n_threads, log_interval_seconds, checkpoint_interval,
-                                                memoize_predictions)
+                                                vf_coef, buffer_size, train_freq, learning_starts, gradient_steps,
+                                                awr_beta, weights_max, policy_lr, value_lr, max_policy_grad_norm,
+                                                max_value_grad_norm, log_std_init, log_std_lr, log_std_lr_final,
+                                                normalize_reward, total_steps, seed, n_threads, log_interval_seconds,
+                                                checkpoint_interval, memoize_predictions)
 };
 
 } // namespace gbrl::rl
