@@ -268,11 +268,11 @@ template <bool Continuous> class basic_lunar_lander {
         try {
             in.check(saved.is_object(), "expected a JSON object");
             in.members(saved, "(the saved state)", {"format", "version", "id", "phase", "rng", "episode"});
-            const auto format = in.read<std::string>(saved, "format");
+            const auto format = in.template read<std::string>(saved, "format");
             in.check(format == k_format, "not a \"", k_format, "\" state (format \"", format, "\")");
-            const auto version = in.read<int>(saved, "version");
+            const auto version = in.template read<int>(saved, "version");
             in.check(version == 1, "unsupported version ", version);
-            const auto id = in.read<std::string>(saved, "id");
+            const auto id = in.template read<std::string>(saved, "id");
             in.check(id == k_id, "the state is of \"", id, "\"");
             const auto phase = read_phase(in, saved);
             const auto words = in.words(saved.at("rng"), "rng");
@@ -523,7 +523,7 @@ template <bool Continuous> class basic_lunar_lander {
     };
 
     static detail::episode_phase read_phase(const reader& in, const nlohmann::json& saved) {
-        const auto text = in.read<std::string>(saved, "phase");
+        const auto text = in.template read<std::string>(saved, "phase");
         if (text == "not_started") return detail::episode_phase::not_started;
         if (text == "running") return detail::episode_phase::running;
         in.check(text == "finished", "field \"phase\" is \"", text,
@@ -535,7 +535,7 @@ template <bool Continuous> class basic_lunar_lander {
     /// replays it and checks it against what was saved.
     void load_episode(const reader& in, const nlohmann::json& episode, const words4& words) {
         in.check(episode.is_object(), "field \"episode\" is not an object");
-        const auto origin_text = in.read<std::string>(episode, "origin");
+        const auto origin_text = in.template read<std::string>(episode, "origin");
         in.check(origin_text == "reset" || origin_text == "state", "field \"origin\" is \"", origin_text,
                  "\", not \"reset\" or \"state\"");
         const bool from_reset = origin_text == "reset";
@@ -545,12 +545,12 @@ template <bool Continuous> class basic_lunar_lander {
                     "actions", "now"});
         origin start;
         start.from_reset = from_reset;
-        start.terrain = in.finite<lunar::k_chunks + 1>(episode.at("terrain"), "terrain");
+        start.terrain = in.template finite<lunar::k_chunks + 1>(episode.at("terrain"), "terrain");
         for (std::size_t i = 0; i < start.terrain.size(); ++i)
             in.check(start.terrain[i] >= 0 && start.terrain[i] <= lunar::k_h / 2, "field \"terrain\"[", i, "] is ",
                      start.terrain[i], ", outside [0, H/2]");
         if (from_reset) {
-            start.force = in.finite<2>(episode.at("initial_force"), "initial_force");
+            start.force = in.template finite<2>(episode.at("initial_force"), "initial_force");
             for (std::size_t i = 0; i < 2; ++i)
                 in.check(std::fabs(start.force[i]) <= lunar::k_initial_random, "field \"initial_force\"[", i,
                          "] is outside [-1000, 1000]");
@@ -563,11 +563,11 @@ template <bool Continuous> class basic_lunar_lander {
         std::vector<logged> steps(actions.size());
         for (std::size_t k = 0; k < steps.size(); ++k) {
             if constexpr (Continuous) {
-                steps[k].action = in.array<float, 2>(actions[k], "actions");
+                steps[k].action = in.template array<float, 2>(actions[k], "actions");
                 for (const float a : steps[k].action)
                     in.check(std::isfinite(a), "field \"actions\"[", k, "] is not finite");
             } else {
-                const int a = in.value<int>(actions[k], "actions", static_cast<std::int64_t>(k));
+                const int a = in.template value<int>(actions[k], "actions", static_cast<std::int64_t>(k));
                 in.check(a >= 0 && a < 4, "field \"actions\"[", k, "] is ", a, ", outside {0, ..., 3}");
                 steps[k].action = {static_cast<float>(a), 0.0f};
             }
