@@ -19,6 +19,7 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <tuple>
 #include <type_traits>
 #include <vector>
 
@@ -90,10 +91,23 @@ template <class Env> parity_report replay(const json& file) {
     return report;
 }
 
-/// Replays one reference file with the environment it names; throws gbrl::value_error for an unknown one.
+/// Environments whose internal state is an array of doubles: the classic-control ones, which these
+/// files record (the lunar landers' recordings have their own test, lunar_lander_test.cpp).
+template <class Env>
+concept array_state = requires {
+    std::tuple_size<typename Env::state_type>::value;
+};
+
+/// Replays one reference file with the environment it names; throws gbrl::value_error for an unknown
+/// one, or one these files do not record.
 parity_report check_reference(const json& file) {
-    return gbrl::visit_environment(file.at("env").get<std::string>(),
-                                   [&]<class Env>(std::type_identity<Env>) { return replay<Env>(file); });
+    const auto id = file.at("env").get<std::string>();
+    return gbrl::visit_environment(id, [&]<class Env>(std::type_identity<Env>) -> parity_report {
+        if constexpr (array_state<Env>)
+            return replay<Env>(file);
+        else
+            throw gbrl::value_error(gbrl::detail::concat(id, " is not a classic-control environment"));
+    });
 }
 
 } // namespace
