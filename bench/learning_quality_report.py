@@ -25,6 +25,15 @@ TARGETS = {  # the project's targets and the paper's GBRL PPO numbers (mean of t
     ("MiniGrid-GoToDoor-5x5-v0", "ppo"): (0.95, 0.96),
     ("MiniGrid-Fetch-5x5-N2-v0", "ppo"): (0.95, 0.96),
     ("MiniGrid-FourRooms-v0", "ppo"): (0.56, 0.56),
+    # AWR (the reference's settings, one environment; paper Table 2, GBRL AWR), and LunarLander at 1.5M steps.
+    ("CartPole-v1", "awr"): (495, 497.5),
+    ("Acrobot-v1", "awr"): (-100, -118.1),
+    ("MountainCar-v0", "awr"): (-140, -146.7),
+    ("MountainCarContinuous-v0", "awr"): (60, 44.4),
+    ("Pendulum-v1", "awr"): (-600, -1257.6),
+    ("LunarLander-v2", "awr"): (150, 76.0),
+    ("LunarLander-v2", "ppo"): (240, 248.7),
+    ("LunarLander-v2", "a2c"): (48, 47.9),
     ("MiniGrid-DoorKey-5x5-v0", "a2c"): (0.95, None),
     ("MiniGrid-Empty-Random-5x5-v0", "a2c"): (0.95, None),
 }
@@ -35,17 +44,29 @@ def load_runs(root):
     runs = {}
     for folder in sorted(pathlib.Path(root).iterdir()):
         summary = folder / "summary.json"
-        if not summary.exists():
+        if not (folder / "config.json").exists() or not (folder / "progress.csv").exists():
             continue
         config = json.loads((folder / "config.json").read_text())
         with open(folder / "progress.csv") as f:
             rows = [r for r in csv.DictReader(f)]
+        if summary.exists():
+            result = json.loads(summary.read_text())
+        elif rows:  # stopped at its time limit: its last logged progress, marked as such
+            last = rows[-1]
+            result = {"mean_return_last_100": float(last["mean_return"]), "seconds": float(last["seconds"]),
+                      "steps_per_second": float(last["steps_per_second"]), "trees": float(last["trees"]),
+                      "steps": float(last["steps"]), "partial": True}
+        else:
+            continue
         key = (config["env"], config["algo"], config["actor_critic"])
-        runs.setdefault(key, []).append((config["seed"], json.loads(summary.read_text()), rows))
+        runs.setdefault(key, []).append((config["seed"], result, rows))
     return runs
 
 
 def fmt(values, digits=1):
+    values = [v for v in values if not math.isnan(v)]
+    if not values:
+        return "-"
     if len(values) == 1:
         return f"{values[0]:.{digits}f}"
     return f"{statistics.mean(values):.{digits}f} ± {statistics.stdev(values):.{digits}f}"
@@ -103,7 +124,9 @@ def main():
         digits = 3 if env.startswith("MiniGrid") else 1
         met = ("met" if statistics.mean(returns) >= target
                else f"missed by {target - statistics.mean(returns):.{digits}f}")
-        print(f"| {env} | {algo} | {layout} | {len(seeds)} | {fmt(returns, digits)} | {target} ({met}) | {paper} | "
+        partial = sum(1 for _, s, _ in seeds if s.get("partial"))
+        seeds_text = f"{len(seeds)}" + (f" ({partial} stopped early)" if partial else "")
+        print(f"| {env} | {algo} | {layout} | {seeds_text} | {fmt(returns, digits)} | {target} ({met}) | {paper} | "
               f"{fmt(evals, digits)} | {fmt([s['seconds'] for _, s, _ in seeds], 0)} | "
               f"{fmt([s['steps_per_second'] for _, s, _ in seeds], 0)} | {fmt([s['trees'] for _, s, _ in seeds], 0)} | "
               f"{fmt([s['steps'] for _, s, _ in seeds], 0)} |")
