@@ -121,8 +121,9 @@ int main(int argc, char** argv) {
     std::vector<std::string> overrides;
     app.add_option("--env", env,
                    "environment id: CartPole-v1, Acrobot-v1, MountainCar-v0, MountainCarContinuous-v0, "
-                   "Pendulum-v1, or a MiniGrid task (MiniGrid-DoorKey-5x5-v0, MiniGrid-Empty-Random-5x5-v0, "
-                   "MiniGrid-Fetch-5x5-N2-v0, MiniGrid-GoToDoor-5x5-v0, MiniGrid-FourRooms-v0, ...)")
+                   "Pendulum-v1, LunarLander-v2, LunarLanderContinuous-v2 (builds with Box2D), or a MiniGrid task "
+                   "(MiniGrid-DoorKey-5x5-v0, MiniGrid-Empty-Random-5x5-v0, MiniGrid-Fetch-5x5-N2-v0, "
+                   "MiniGrid-GoToDoor-5x5-v0, MiniGrid-FourRooms-v0, ...)")
         ->capture_default_str();
     app.add_option("--algo", algo, "ppo, a2c or awr")->capture_default_str();
     app.add_option("--config", config_path, "JSON config file replacing the built-in one for --env and --algo");

@@ -759,7 +759,8 @@ TEST_CASE("lunar lander is registered with its names and limit", "[rl][envs][lun
     static_assert(std::is_nothrow_move_constructible_v<gbrl::lunar_lander>);
 }
 
-TEST_CASE("lunar lander: a seed fixes the episode; observations keep Gymnasium's rules", "[rl][envs][lunar][reset]") {
+TEST_CASE("lunar lander: a seed fixes the episode, and observations keep Gymnasium's rules",
+          "[rl][envs][lunar][reset]") {
     gbrl::lunar_lander a, b;
     CHECK(a.reset(17) == b.reset(17));
     CHECK(a.terrain() == b.terrain());
