@@ -26,6 +26,10 @@ if(GBRL_BENCH_XGBOOST)
   target_link_libraries(gbrl_bench_xgboost PRIVATE gbrl::gbrl gbrl_warnings ${GBRL_XGBOOST_LIBRARY})
 endif()
 
+# One-row prediction: the tree-lane predictor against the block predictor (docs/benchmarks.md).
+add_executable(gbrl_bench_one_row one_row_predict.cpp)
+target_link_libraries(gbrl_bench_one_row PRIVATE gbrl::gbrl gbrl_warnings)
+
 # The CUDA backend against the CPU backend, where gbrl::cuda is built.
 if(TARGET gbrl::cuda)
   add_executable(gbrl_bench_cuda gbrl_bench_cuda.cpp)

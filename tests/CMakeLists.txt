@@ -24,7 +24,7 @@ catch_discover_tests(gbrl_tests)
 # tests that run several threads: fits and predictions at two threads, and concurrent predict().
 set(GBRL_SANITIZER_TEST_SOURCES io/model_file_test.cpp io/bounded_loading_test.cpp io/bounded_checkpoint_test.cpp
     data/binning_test.cpp learners/categorical_scan_test.cpp boosting/prediction_test.cpp boosting/bad_input_test.cpp
-    explain/tree_shap_test.cpp export/c_export_test.cpp)
+    explain/tree_shap_test.cpp export/c_export_test.cpp backend/vector_predict_test.cpp)
 set(GBRL_THREAD_TEST_SOURCES core/worker_pool_test.cpp boosting/concurrent_predict_test.cpp learners/determinism_test.cpp boosting/prediction_test.cpp
     explain/tree_shap_test.cpp)
 foreach(suite IN ITEMS sanitizer thread)

@@ -6,7 +6,9 @@
 #include <catch2/catch.hpp>
 #include <gbrl/gbrl.hpp>
 
+#include <algorithm>
 #include <cstdint>
+#include <tuple>
 #include <vector>
 
 namespace {
@@ -182,4 +184,55 @@ TEST_CASE("packed trees survive a model file round trip") {
         3, 4, {k_categories}, forest.nodes(), forest.leaf_values(), forest.node_begin(), forest.leaf_begin());
     REQUIRE(rebuilt.packed().bytes() == forest.packed().bytes());
     check_predictors(rebuilt, make_batch(random, 100, 4, 1));
+}
+
+TEST_CASE("the tree-lane predictor of one or two rows equals the walk for every tree range and shape") {
+    // Batches of at most two rows of an oblivious forest take the tree-lane predictor: trees sixteen
+    // to a register, groups whose depth grows as deeper trees join them (so shallower trees get
+    // levels that send everything left), ranges that start and end inside a group, more features
+    // than a register holds (gathered), categorical lanes beside numeric ones, unseen codes.
+    gbrl::rng random(16);
+    for (const auto [n_numeric, n_categorical, n_outputs] :
+         {std::tuple{4, 0, 3}, std::tuple{6, 2, 1}, std::tuple{0, 3, 2}, std::tuple{14, 6, 17}}) {
+        gbrl::oblivious_forest forest(n_outputs, n_numeric);
+        for (int t = 0; t < 70; ++t) // depths 0 to 9, shallow ones first within a group
+            forest.append(random_oblivious_tree(random, (t % 16) * 10 / 16, n_numeric, n_categorical, n_outputs));
+        INFO(n_numeric << " numeric, " << n_categorical << " categorical, " << n_outputs << " outputs");
+        REQUIRE(forest.lanes().n_trees() == forest.n_trees());
+        for (const index_t rows : {1, 2}) {
+            const random_batch b = make_batch(random, rows, n_numeric, n_categorical);
+            check_predictors(forest, b);
+#if GBRL_HAS_AVX512_PREDICT
+            if (!gbrl::detail::avx512_predict_available()) continue;
+            const auto view = gbrl::feature_view::of(b.numeric, b.codes);
+            REQUIRE(gbrl::detail::takes_tree_lanes(forest, view));
+            for (const index_t first : {0, 1, 15, 16, 17, 40})
+                for (const index_t last : {first, first + 1, index_t{32}, index_t{47}, index_t{70}}) {
+                    if (last < first) continue;
+                    gbrl::row_matrix lanes = gbrl::row_matrix::Constant(rows, n_outputs, 0.25f);
+                    gbrl::row_matrix walk = lanes;
+                    gbrl::detail::predict_avx512(forest, view, first, last, lanes.data(), 1);
+                    gbrl::detail::predict_scalar(forest, view, first, last, walk.data(), 1);
+                    INFO("trees [" << first << ", " << last << "), " << rows << " rows");
+                    CHECK(lanes == walk);
+                }
+#endif
+        }
+        // A forest rebuilt from its arrays (a loaded model) has the same lanes.
+        const gbrl::oblivious_forest rebuilt = gbrl::oblivious_forest::from_arrays(
+            forest.n_outputs(), forest.n_numeric(), std::vector<std::int32_t>(n_categorical, k_categories),
+            forest.conditions(), forest.leaf_values(), forest.level_begin(), forest.leaf_begin());
+        REQUIRE(rebuilt.lanes().n_trees() == forest.n_trees());
+        for (gbrl::index_t g = 0; g < (forest.n_trees() + 15) / 16; ++g) {
+            const auto a = forest.lanes().group(g);
+            const auto c = rebuilt.lanes().group(g);
+            REQUIRE(a.depth == c.depth);
+            CHECK(std::equal(a.feature, a.feature + 16 * a.depth, c.feature));
+            CHECK(std::equal(a.value, a.value + 16 * a.depth, c.value));
+            CHECK(std::equal(a.category, a.category + a.depth, c.category));
+            CHECK(std::equal(a.leaf_base, a.leaf_base + 16, c.leaf_base));
+        }
+        const random_batch b = make_batch(random, 1, n_numeric, n_categorical);
+        check_predictors(rebuilt, b);
+    }
 }

@@ -8,6 +8,7 @@
 #include "gbrl/tree/growth_statistics.hpp"
 #include "gbrl/tree/packed_trees.hpp"
 #include "gbrl/tree/split_condition.hpp"
+#include "gbrl/tree/tree_lanes.hpp"
 
 #include <cstdint>
 #include <span>
@@ -53,6 +54,8 @@ class oblivious_forest {
     }
     /// The same trees in the vectorised predictor's layout.
     [[nodiscard]] const packed_trees& packed() const { return packed_; }
+    /// The same trees sixteen to a register's lanes, for the one-sample predictor.
+    [[nodiscard]] const tree_lanes& lanes() const { return lanes_; }
 
     /// Appends a tree; all or nothing if an allocation throws.
     void append(const oblivious_tree& tree) {
@@ -69,6 +72,9 @@ class oblivious_forest {
             leaf_values_.insert(leaf_values_.end(), tree.leaf_values.begin(), tree.leaf_values.end());
             level_begin_.push_back(static_cast<index_t>(conditions_.size()));
             leaf_begin_.push_back(static_cast<index_t>(leaf_values_.size()));
+            // If packing throws after this, the lanes hold one tree more than the forest, and the
+            // predictor never takes them again (it checks the counts).
+            lanes_.append(tree.levels, static_cast<std::int64_t>(values), static_cast<std::int32_t>(n_numeric_));
             packed_.append_oblivious(tree.levels, tree.leaf_values, n_outputs_);
         } catch (...) {
             detail::shrink_to(conditions_, conditions);
@@ -141,6 +147,10 @@ class oblivious_forest {
         forest.level_gains_ = std::move(level_gains);
         for (index_t t = 0; t < forest.n_trees(); ++t) {
             const auto first = static_cast<std::size_t>(t);
+            forest.lanes_.append(std::span(forest.conditions_)
+                                     .subspan(static_cast<std::size_t>(forest.level_begin_[first]),
+                                              static_cast<std::size_t>(forest.depth(t))),
+                                 forest.leaf_begin_[first], static_cast<std::int32_t>(n_numeric));
             forest.packed_.append_oblivious(
                 std::span(forest.conditions_)
                     .subspan(static_cast<std::size_t>(forest.level_begin_[first]),
@@ -163,6 +173,7 @@ class oblivious_forest {
     std::vector<index_t> level_begin_{0};
     std::vector<index_t> leaf_begin_{0};
     packed_trees packed_;
+    tree_lanes lanes_;
 };
 
 } // namespace gbrl

@@ -26,6 +26,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <type_traits>
 #include <vector>
 
@@ -41,6 +42,9 @@ namespace gbrl::detail {
 
 /// Samples a predictor handles together.
 inline constexpr index_t k_predict_block = 64;
+
+/// Observation columns the tree-lane predictor copies onto the stack (more take the block path).
+inline constexpr index_t k_max_lane_features = 256;
 
 template <class Forest>
 void predict_scalar(const Forest& forest, const feature_view& features, index_t first_tree, index_t last_tree,
@@ -319,10 +323,119 @@ void predict_block_avx512(const Forest& forest, const feature_view& features, co
             predictions[(begin + i) * n_outputs + d] = block.sums[static_cast<std::size_t>(d * k_predict_block + i)];
 }
 
+/// Batches of at most this many rows take the tree-lane predictor (oblivious forests): its cost per
+/// tree and row is a fraction of a 16-lane block's, which costs the same for one row as for 16.
+inline constexpr index_t k_tree_lane_rows = 2;
+
+/// Where each of a group's 16 trees has the sample's leaf: its first value's offset in the forest's
+/// leaves. The sample's 32-bit values are in `row_register` (16 features or fewer) or at `row`.
+GBRL_TARGET_AVX512 inline __m512i tree_lane_leaf_offsets(const tree_lanes::group_view& group, __m512i row_register,
+                                                         const std::int32_t* row, bool in_register,
+                                                         __m512i n_outputs_lanes) {
+    __m512i index = _mm512_setzero_si512();
+    for (int level = 0; level < group.depth; ++level) {
+        const __m512i feature = _mm512_load_si512(group.feature + level * 16);
+        const __m512i value = _mm512_load_si512(group.value + level * 16);
+        const __m512i x =
+            in_register ? _mm512_permutexvar_epi32(feature, row_register) : _mm512_i32gather_epi32(feature, row, 4);
+        const __mmask16 categorical = group.category[level];
+        const __mmask16 greater = _mm512_cmp_ps_mask(_mm512_castsi512_ps(x), _mm512_castsi512_ps(value), _CMP_GT_OQ);
+        const __mmask16 equal = _mm512_cmpeq_epi32_mask(x, value);
+        const auto right = static_cast<__mmask16>((greater & ~categorical) | (equal & categorical));
+        const __m512i doubled = _mm512_add_epi32(index, index);
+        index = _mm512_mask_add_epi32(doubled, right, doubled, _mm512_set1_epi32(1));
+    }
+    return _mm512_add_epi32(_mm512_load_si512(group.leaf_base), _mm512_mullo_epi32(index, n_outputs_lanes));
+}
+
+/// tree_lane_leaf_offsets, with a prefetch of each of the 16 leaves.
+GBRL_TARGET_AVX512 inline __m512i locate_tree_lane_leaves(const tree_lanes::group_view& group, __m512i row_register,
+                                                          const std::int32_t* row, bool in_register,
+                                                          __m512i n_outputs_lanes, const float* leaves) {
+    const __m512i offsets = tree_lane_leaf_offsets(group, row_register, row, in_register, n_outputs_lanes);
+    alignas(64) std::int32_t at[16];
+    _mm512_store_si512(at, offsets);
+    for (const std::int32_t offset : at) _mm_prefetch(reinterpret_cast<const char*>(leaves + offset), _MM_HINT_T0);
+    return offsets;
+}
+
+/// Adds oblivious trees [first, last) to one sample's n_outputs sums, sixteen trees at a time in the
+/// lanes of a register (tree/tree_lanes.hpp): the sample's values are permuted (16 features or
+/// fewer) or gathered into the lanes by each lane's feature, compared, and the leaf indices built
+/// level by level; each output's 16 leaf values are gathered from the forest's leaves and added to
+/// the sum one tree after another, in tree order, as every other predictor adds them.
+GBRL_TARGET_AVX512 inline void add_tree_lanes_one_row(const oblivious_forest& forest, const float* numeric,
+                                                      const std::int32_t* codes, index_t n_numeric,
+                                                      index_t n_categorical, index_t first_tree, index_t last_tree,
+                                                      float* sums) {
+    const tree_lanes& lanes = forest.lanes();
+    const index_t n_outputs = forest.n_outputs();
+    const float* leaves = forest.leaf_values().data();
+    // The sample as 32-bit lanes: numeric values, then codes.
+    const index_t n_features = n_numeric + n_categorical;
+    alignas(64) std::int32_t row[k_max_lane_features];
+    if (n_numeric > 0) std::memcpy(row, numeric, static_cast<std::size_t>(n_numeric) * sizeof(float));
+    if (n_categorical > 0)
+        std::memcpy(row + n_numeric, codes, static_cast<std::size_t>(n_categorical) * sizeof(std::int32_t));
+    std::fill(row + n_features, row + std::max<index_t>(n_features, 16), 0); // the register's unused lanes
+    const bool in_register = n_features <= 16;
+    const __m512i row_register = in_register ? _mm512_load_si512(row) : _mm512_setzero_si512();
+    const __m512i n_outputs_lanes = _mm512_set1_epi32(static_cast<std::int32_t>(n_outputs));
+    alignas(64) float values[16];
+    const index_t first_group = first_tree / k_tree_lanes;
+    const index_t end_group = (last_tree + k_tree_lanes - 1) / k_tree_lanes;
+    // Leaf reads are the accesses no hardware prefetcher foresees: each group's leaves are located
+    // and prefetched two groups ahead of their addition.
+    __m512i offsets[2] = {_mm512_setzero_si512(), _mm512_setzero_si512()};
+    for (index_t g = first_group; g < std::min(end_group, first_group + 2); ++g)
+        offsets[g - first_group] =
+            locate_tree_lane_leaves(lanes.group(g), row_register, row, in_register, n_outputs_lanes, leaves);
+    for (index_t g = first_group; g < end_group; ++g) {
+        const __m512i current = offsets[0];
+        offsets[0] = offsets[1];
+        if (g + 2 < end_group)
+            offsets[1] =
+                locate_tree_lane_leaves(lanes.group(g + 2), row_register, row, in_register, n_outputs_lanes, leaves);
+        const index_t lane_begin = std::max(first_tree, g * k_tree_lanes) - g * k_tree_lanes;
+        const index_t lane_end = std::min(last_tree, (g + 1) * k_tree_lanes) - g * k_tree_lanes;
+        for (index_t d = 0; d < n_outputs; ++d) {
+            const __m512i at = _mm512_add_epi32(current, _mm512_set1_epi32(static_cast<std::int32_t>(d)));
+            _mm512_store_ps(values, _mm512_i32gather_ps(at, leaves, 4));
+            float sum = sums[d];
+            for (index_t k = lane_begin; k < lane_end; ++k) sum += values[k];
+            sums[d] = sum;
+        }
+    }
+}
+
+/// The tree-lane predictor for a batch of at most k_tree_lane_rows rows of an oblivious forest.
+GBRL_TARGET_AVX512 inline void predict_tree_lanes(const oblivious_forest& forest, const feature_view& features,
+                                                  index_t first_tree, index_t last_tree, float* predictions) {
+    for (index_t i = 0; i < features.rows(); ++i)
+        add_tree_lanes_one_row(forest, features.numeric_row(i),
+                               features.n_categorical() > 0 ? features.code_row(i) : nullptr, features.n_numeric(),
+                               features.n_categorical(), first_tree, last_tree, predictions + i * forest.n_outputs());
+}
+
+/// Whether a batch takes predict_tree_lanes.
+template <class Forest> bool takes_tree_lanes(const Forest& forest, const feature_view& features) {
+    if constexpr (requires { forest.lanes(); })
+        return features.rows() <= k_tree_lane_rows && forest.lanes().addressable() &&
+               features.n_numeric() + features.n_categorical() <= k_max_lane_features &&
+               forest.lanes().n_trees() == forest.n_trees();
+    else
+        return false;
+}
+
 template <class Forest>
 void predict_avx512(const Forest& forest, const feature_view& features, index_t first_tree, index_t last_tree,
                     float* predictions, int n_threads) {
     const index_t rows = features.rows();
+    if (takes_tree_lanes(forest, features)) { // an agent's one observation: one thread is enough
+        if constexpr (requires { forest.lanes(); })
+            predict_tree_lanes(forest, features, first_tree, last_tree, predictions);
+        return;
+    }
     const std::vector<char> tested = features_tested(forest, first_tree, last_tree, rows, features.n_features());
     const index_t n_blocks = (rows + k_predict_block - 1) / k_predict_block;
     const index_t work = rows * (last_tree - first_tree) * 4;
