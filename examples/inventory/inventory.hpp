@@ -14,12 +14,14 @@
 
 #include <gbrl/core/error.hpp>
 #include <gbrl/core/rng.hpp>
+#include <gbrl/rl/envs/env_state.hpp>
 #include <gbrl/rl/envs/environment.hpp>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
@@ -85,38 +87,50 @@ class inventory {
         return {observe(), reward / 10.0, false, false};
     }
 
-    /// Portable state for checkpoints (see docs/environments.md).
+    /// Portable state for checkpoints (see docs/environments.md and gbrl/rl/envs/env_state.hpp).
     [[nodiscard]] nlohmann::json save_state() const {
-        const auto& words = random_.state();
-        return {{"product", product_},   {"weekday", weekday_},
-                {"stock", stock_},       {"day", day_},
-                {"campaign", campaign_}, {"promotion_days_left", promotion_days_left_},
-                {"running", running_},   {"rng", {words[0], words[1], words[2], words[3]}}};
+        nlohmann::json out = gbrl::env_state_header(k_state_format, 1, k_id);
+        out["product"] = product_;
+        out["weekday"] = weekday_;
+        out["stock"] = stock_;
+        out["day"] = day_;
+        out["campaign"] = campaign_;
+        out["promotion_days_left"] = promotion_days_left_;
+        out["running"] = running_;
+        out["rng"] = gbrl::rng_state_json(random_);
+        return out;
     }
+    /// Loads what save_state() wrote: every field exactly of its type and inside the range a step can
+    /// reach, else gbrl::value_error naming the field (and nothing changes).
     void load_state(const nlohmann::json& saved) {
-        try {
-            const int product = saved.at("product").get<int>();
-            const int weekday = saved.at("weekday").get<int>();
-            const int stock = saved.at("stock").get<int>();
-            const auto words = saved.at("rng").get<std::array<std::uint64_t, 4>>();
-            gbrl::detail::require(product >= 0 && product < 4 && weekday >= 0 && weekday < 7 && stock >= 0 &&
-                                      stock <= k_capacity,
-                                  k_id, ": saved state out of range");
-            product_ = product;
-            weekday_ = weekday;
-            stock_ = stock;
-            day_ = saved.at("day").get<int>();
-            campaign_ = saved.at("campaign").get<int>();
-            promotion_days_left_ = saved.at("promotion_days_left").get<int>();
-            running_ = saved.at("running").get<bool>();
-            const std::uint64_t state[4] = {words[0], words[1], words[2], words[3]};
-            random_.set_state(state);
-        } catch (const nlohmann::json::exception& failure) {
-            throw gbrl::value_error(gbrl::detail::concat(k_id, ": damaged saved state: ", failure.what()));
-        }
+        const gbrl::env_state_reader in(
+            saved, k_id, k_state_format, 1,
+            {"product", "weekday", "stock", "day", "campaign", "promotion_days_left", "running", "rng"});
+        const auto within = [&](const char* name, int low, int high) {
+            const int value = in.read<int>(name);
+            in.require(value >= low && value <= high, name, "is ", value, ", outside [", low, ", ", high, "]");
+            return value;
+        };
+        const int product = within("product", 0, 3);
+        const int weekday = within("weekday", 0, 6);
+        const int stock = within("stock", 0, k_capacity);
+        const int day = within("day", 0, std::numeric_limits<int>::max() - 1);
+        const int campaign = within("campaign", 0, std::numeric_limits<int>::max() - 1);
+        const int promotion_days_left = within("promotion_days_left", 0, 3);
+        const bool running = in.read<bool>("running");
+        const gbrl::rng random = in.read_rng("rng");
+        product_ = product;
+        weekday_ = weekday;
+        stock_ = stock;
+        day_ = day;
+        campaign_ = campaign;
+        promotion_days_left_ = promotion_days_left;
+        running_ = running;
+        random_ = random;
     }
 
   private:
+    static constexpr std::string_view k_state_format = "gbrl.inventory_example";
     static constexpr std::array<double, 4> k_price = {1.0, 0.8, 0.6, 2.0};
     static constexpr std::array<double, 4> k_unit_cost = {0.4, 0.3, 0.25, 1.2};
     static constexpr std::array<double, 4> k_base_demand = {6, 9, 12, 4};

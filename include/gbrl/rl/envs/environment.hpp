@@ -110,7 +110,9 @@ concept settable_environment = environment<E> && requires(E& env, const E& cenv,
 };
 
 /// Environments that save their whole state (generator included) as portable JSON and load it back:
-/// what a checkpoint stores for them.
+/// what a checkpoint stores for them, and what vector_env::snapshot() requires. load_state checks what
+/// it reads (gbrl/rl/envs/env_state.hpp helps) and throws gbrl::value_error naming the field, leaving
+/// the environment as it was. Every built-in environment and wrapper is one.
 template <class E>
 concept json_state_environment = environment<E> && requires(E& env, const E& cenv, const nlohmann::json& saved) {
     { cenv.save_state() } -> std::convertible_to<nlohmann::json>;
@@ -176,6 +178,18 @@ namespace detail {
 
 /// Where an environment is in its episode; only a running episode may step.
 enum class episode_phase { not_started, running, finished };
+
+/// The phase's name in saved states: "not_started", "running", "finished".
+inline const char* phase_name(episode_phase phase) {
+    switch (phase) {
+    case episode_phase::not_started:
+        return "not_started";
+    case episode_phase::running:
+        return "running";
+    default:
+        return "finished";
+    }
+}
 
 inline void require_running(episode_phase phase, std::string_view id) {
     require(phase != episode_phase::not_started, id, ": step() called before reset() or set_state()");

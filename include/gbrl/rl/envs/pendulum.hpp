@@ -2,12 +2,14 @@
 // Pendulum-v1.
 
 #include "gbrl/core/rng.hpp"
+#include "gbrl/rl/envs/env_state.hpp"
 #include "gbrl/rl/envs/environment.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <span>
 #include <string>
@@ -78,6 +80,18 @@ class pendulum {
         return observe();
     }
     [[nodiscard]] const state_type& state() const { return state_; }
+
+    /// Everything the next steps depend on, as portable JSON (checkpoints): {"format":
+    /// "gbrl.classic_control", "version": 1, "id", "phase", "state": Gymnasium's state (null before the
+    /// first episode), "rng": the generator's four words}.
+    [[nodiscard]] nlohmann::json save_state() const {
+        return detail::classic_state_to_json(k_id, phase_, state_, random_);
+    }
+    /// Loads what save_state() wrote: finite state components (never "finished": only a time limit ends its episodes);
+    /// gbrl::value_error naming the field otherwise, and nothing changes.
+    void load_state(const nlohmann::json& saved) {
+        detail::classic_state_from_json(saved, k_id, false, phase_, state_, random_);
+    }
 
     step_result<observation_type> step(std::span<const float> action) {
         detail::require_running(phase_, k_id);

@@ -3,11 +3,13 @@
 // environment.
 
 #include "gbrl/core/error.hpp"
+#include "gbrl/rl/envs/env_state.hpp"
 #include "gbrl/rl/envs/environment.hpp"
 
 #include <concepts>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <string>
 #include <string_view>
 #include <utility>
 
@@ -71,22 +73,50 @@ template <environment Env> class time_limit : public detail::state_type_alias<En
     }
     template <settable_environment E = Env> [[nodiscard]] typename E::state_type state() const { return env_.state(); }
 
-    /// The wrapped environment's state with this wrapper's step count.
+    /// The wrapped environment's state with this wrapper's step count, as portable JSON: {"format":
+    /// "gbrl.time_limit", "version": 1, "id", "max_episode_steps", "elapsed_steps", "phase", "env": the
+    /// wrapped environment's save_state()}.
     [[nodiscard]] nlohmann::json save_state() const requires json_state_environment<Env> {
-        return {{"env", env_.save_state()}, {"elapsed_steps", elapsed_steps_}, {"phase", static_cast<int>(phase_)}};
+        nlohmann::json out = env_state_header(k_state_format, k_state_version, id());
+        out["max_episode_steps"] = max_episode_steps_;
+        out["elapsed_steps"] = elapsed_steps_;
+        out["phase"] = detail::phase_name(phase_);
+        out["env"] = env_.save_state();
+        return out;
     }
+    /// Loads what save_state() wrote, for a wrapper of the same limit: elapsed_steps 0 before the first
+    /// episode, below the limit in a running one, 1 to the limit in a finished one, and the wrapped
+    /// environment's state through its load_state. gbrl::value_error naming the field otherwise, and
+    /// nothing changes.
     void load_state(const nlohmann::json& saved) requires json_state_environment<Env> {
-        try {
-            const auto elapsed = saved.at("elapsed_steps").get<index_t>();
-            const auto phase = saved.at("phase").get<int>();
-            detail::require(elapsed >= 0 && elapsed <= max_episode_steps_ && phase >= 0 && phase <= 2, id(),
-                            ": the saved time-limit state is out of range");
-            env_.load_state(saved.at("env"));
-            elapsed_steps_ = elapsed;
-            phase_ = static_cast<detail::episode_phase>(phase);
-        } catch (const nlohmann::json::exception& failure) {
-            throw value_error(detail::concat(id(), ": damaged time-limit state: ", failure.what()));
+        const std::string who = detail::concat(id(), ": saved time-limit state");
+        if (saved.is_object() && !saved.contains("format") && saved.contains("elapsed_steps"))
+            throw value_error(detail::concat(who, ": no field \"format\": a time-limit state of before portable "
+                                                  "environment state, which this build does not read"));
+        const env_state_reader in(saved, who, id(), k_state_format, k_state_version,
+                                  {"max_episode_steps", "elapsed_steps", "phase", "env"});
+        const auto limit = in.read<index_t>("max_episode_steps");
+        in.require(limit == max_episode_steps_, "max_episode_steps", "is ", limit, ", this wrapper's limit is ",
+                   max_episode_steps_);
+        const auto elapsed = in.read<index_t>("elapsed_steps");
+        const detail::episode_phase phase = in.read_phase("phase");
+        switch (phase) {
+        case detail::episode_phase::not_started:
+            in.require(elapsed == 0, "elapsed_steps", "is ", elapsed, ", but no episode has started");
+            break;
+        case detail::episode_phase::running:
+            in.require(elapsed >= 0 && elapsed < max_episode_steps_, "elapsed_steps", "is ", elapsed, ", outside [0, ",
+                       max_episode_steps_, ") for a running episode");
+            break;
+        default:
+            in.require(elapsed >= 1 && elapsed <= max_episode_steps_, "elapsed_steps", "is ", elapsed, ", outside [1, ",
+                       max_episode_steps_, "] for a finished episode");
         }
+        Env env = env_;
+        env.load_state(in.at("env"));
+        env_ = std::move(env);
+        elapsed_steps_ = elapsed;
+        phase_ = phase;
     }
 
     step_result<observation_type> step(const action_type& action) {
@@ -106,6 +136,9 @@ template <environment Env> class time_limit : public detail::state_type_alias<En
     [[nodiscard]] const Env& unwrapped() const { return env_; }
 
   private:
+    static constexpr std::string_view k_state_format = "gbrl.time_limit";
+    static constexpr int k_state_version = 1;
+
     observation_type started(const observation_type& observation) {
         elapsed_steps_ = 0;
         phase_ = detail::episode_phase::running;

@@ -13,6 +13,7 @@
 
 #include "gbrl/core/error.hpp"
 #include "gbrl/core/rng.hpp"
+#include "gbrl/rl/envs/env_state.hpp"
 #include "gbrl/rl/envs/environment.hpp"
 #include "gbrl/rl/envs/minigrid/generate.hpp"
 #include "gbrl/rl/envs/minigrid/grid.hpp"
@@ -151,14 +152,13 @@ class minigrid_env {
     }
 
     /// Everything needed to continue exactly where this environment is: the episode, its phase and the
-    /// generator's words (portable JSON, for checkpoints).
+    /// generator's words (portable JSON, for checkpoints): {"format": "gbrl.minigrid_env", "version": 1,
+    /// "id", "phase", "rng": four words, "state": minigrid_state_to_json() (null before the first
+    /// episode)}.
     [[nodiscard]] nlohmann::json save_state() const {
-        const auto& words = random_.state();
-        nlohmann::json out = {{"format", k_format},
-                              {"version", 1},
-                              {"id", std::string(id())},
-                              {"phase", phase_name(phase_)},
-                              {"rng", {words[0], words[1], words[2], words[3]}}};
+        nlohmann::json out = env_state_header(k_format, 1, id());
+        out["phase"] = detail::phase_name(phase_);
+        out["rng"] = rng_state_json(random_);
         out["state"] = phase_ == detail::episode_phase::not_started ? nlohmann::json()
                                                                     : minigrid_state_to_json(state(), task_->family);
         return out;
@@ -167,66 +167,29 @@ class minigrid_env {
     /// Loads what save_state() wrote, for the same id; value_error naming the problem on damaged input
     /// (nothing changes then).
     void load_state(const nlohmann::json& saved) {
-        const std::string who = detail::concat(id(), ": load_state");
-        try {
-            detail::require(saved.is_object(), who, ": expected a JSON object");
-            detail::require(saved.value("format", std::string()) == k_format, who, ": not a \"", k_format,
-                            "\" state (format \"", saved.value("format", std::string()), "\")");
-            detail::require(saved.at("version").get<int>() == 1, who, ": unsupported version ", saved.at("version"));
-            const auto saved_id = saved.at("id").get<std::string>();
-            detail::require(saved_id == id(), who, ": the state is of \"", saved_id, "\"");
-            const auto& words = saved.at("rng");
-            detail::require(words.is_array() && words.size() == 4, who, ": rng must hold four words");
-            std::uint64_t state_words[4];
-            bool any = false;
-            for (std::size_t i = 0; i < 4; ++i) {
-                detail::require(words[i].is_number_unsigned() || (words[i].is_number_integer() && words[i] >= 0), who,
-                                ": rng word ", i, " is not an unsigned integer");
-                state_words[i] = words[i].get<std::uint64_t>();
-                any = any || state_words[i] != 0;
+        const env_state_reader in(saved, id(), k_format, 1, {"phase", "rng", "state"});
+        const detail::episode_phase phase = in.read_phase("phase");
+        const rng random = in.read_rng("rng");
+        minigrid::world loaded{};
+        if (phase == detail::episode_phase::not_started) {
+            in.require(in.at("state").is_null(), "state", "holds ", detail::shown_value(in.at("state")),
+                       ", but an environment that has not started holds none (null)");
+        } else {
+            try {
+                loaded = checked_world(minigrid_state_from_json(in.at("state"), task_->family));
+            } catch (const value_error& bad) {
+                in.fail("field \"state\": ", bad.what());
             }
-            detail::require(any, who, ": rng words are all zero (not a state of the generator)");
-            const auto phase_text = saved.at("phase").get<std::string>();
-            detail::episode_phase phase{};
-            if (phase_text == "not_started")
-                phase = detail::episode_phase::not_started;
-            else if (phase_text == "running")
-                phase = detail::episode_phase::running;
-            else if (phase_text == "finished")
-                phase = detail::episode_phase::finished;
-            else
-                throw value_error(detail::concat(who, ": unknown phase \"", phase_text, "\""));
-            minigrid::world loaded{};
-            if (phase != detail::episode_phase::not_started) {
-                try {
-                    loaded = checked_world(minigrid_state_from_json(saved.at("state"), task_->family));
-                } catch (const value_error& bad) {
-                    throw value_error(detail::concat(who, ": ", bad.what()));
-                }
-                detail::require(phase == detail::episode_phase::finished || loaded.step_count < loaded.max_steps, who,
-                                ": a running episode at step ", loaded.step_count, " of ", loaded.max_steps);
-            }
-            world_ = loaded;
-            phase_ = phase;
-            random_.set_state(state_words);
-        } catch (const nlohmann::json::exception& bad) {
-            throw value_error(detail::concat(who, ": ", bad.what()));
+            in.require(phase == detail::episode_phase::finished || loaded.step_count < loaded.max_steps, "state",
+                       "is a running episode at step ", loaded.step_count, " of ", loaded.max_steps);
         }
+        world_ = loaded;
+        phase_ = phase;
+        random_ = random;
     }
 
   private:
     static constexpr std::string_view k_format = "gbrl.minigrid_env";
-
-    static const char* phase_name(detail::episode_phase phase) {
-        switch (phase) {
-        case detail::episode_phase::not_started:
-            return "not_started";
-        case detail::episode_phase::running:
-            return "running";
-        default:
-            return "finished";
-        }
-    }
 
     observation_type observe() const {
         observation_type out;

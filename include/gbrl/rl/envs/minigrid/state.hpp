@@ -4,6 +4,7 @@
 // checkpoints use too).
 
 #include "gbrl/core/error.hpp"
+#include "gbrl/io/detail/json_reading.hpp"
 #include "gbrl/rl/envs/minigrid/grid.hpp"
 #include "gbrl/rl/envs/minigrid/tasks.hpp"
 #include "gbrl/rl/envs/minigrid/world_object.hpp"
@@ -69,7 +70,7 @@ namespace minigrid::detail {
 using nlohmann::json;
 
 template <class Enum> Enum enum_from_index(const json& value, int count, std::string_view what) {
-    const int index = value.get<int>();
+    const int index = gbrl::detail::read_value<int>(value, what);
     gbrl::detail::require(index >= 0 && index < count, what, " index ", index, " is outside 0..", count - 1);
     return static_cast<Enum>(index);
 }
@@ -84,7 +85,7 @@ Enum enum_from_name(const json& value, const std::array<std::string_view, N>& na
 
 inline position position_from_json(const json& value, std::string_view what) {
     gbrl::detail::require(value.is_array() && value.size() == 2, what, " must be [x, y], got ", value.dump());
-    return {value[0].get<int>(), value[1].get<int>()};
+    return {gbrl::detail::read_value<int>(value[0], what, 0), gbrl::detail::read_value<int>(value[1], what, 1)};
 }
 
 /// A cell: [object, color, state], or for a box with contents six numbers, the contents' three after.
@@ -139,8 +140,9 @@ inline minigrid_state minigrid_state_from_json(const nlohmann::json& value, mini
     using minigrid::detail::position_from_json;
     try {
         minigrid_state out;
-        const int width = value.at("width").get<int>();
-        const int height = value.at("height").get<int>();
+        using gbrl::detail::read_value;
+        const int width = read_value<int>(value.at("width"), "width");
+        const int height = read_value<int>(value.at("height"), "height");
         out.cells = grid(width, height);
         const auto& columns = value.at("grid");
         gbrl::detail::require(columns.is_array() && columns.size() == static_cast<std::size_t>(width),
@@ -153,10 +155,10 @@ inline minigrid_state minigrid_state_from_json(const nlohmann::json& value, mini
                 out.cells.set(x, y, minigrid::detail::object_from_json(column[static_cast<std::size_t>(y)]));
         }
         out.agent_pos = position_from_json(value.at("agent_pos"), "agent_pos");
-        out.agent_dir = value.at("agent_dir").get<int>();
-        out.mission = value.at("mission").get<std::string>();
-        out.max_steps = value.at("max_steps").get<int>();
-        out.step_count = value.value("step_count", 0);
+        out.agent_dir = read_value<int>(value.at("agent_dir"), "agent_dir");
+        out.mission = read_value<std::string>(value.at("mission"), "mission");
+        out.max_steps = read_value<int>(value.at("max_steps"), "max_steps");
+        out.step_count = value.contains("step_count") ? read_value<int>(value.at("step_count"), "step_count") : 0;
         out.carrying = minigrid::detail::carrying_from_json(value.value("carrying", nlohmann::json()));
         const nlohmann::json task = value.value("task", nlohmann::json::object());
         switch (family) {
@@ -182,6 +184,8 @@ inline minigrid_state minigrid_state_from_json(const nlohmann::json& value, mini
         }
         return out;
     } catch (const nlohmann::json::exception& bad) {
+        throw value_error(gbrl::detail::concat("minigrid state: ", bad.what()));
+    } catch (const model_file_error& bad) { // a number that is not exactly an int (read_value)
         throw value_error(gbrl::detail::concat("minigrid state: ", bad.what()));
     }
 }
