@@ -49,6 +49,21 @@ endfunction()
 gbrl_add_failtest(failtest/wrong_criterion.cpp split_criterion)
 gbrl_add_failtest(failtest/wrong_learner.cpp tree_learner)
 
+# A checkpoint of an environment without a portable JSON state: vector_env::snapshot()'s static_assert.
+add_library(gbrl_failtest_snapshot_without_state OBJECT EXCLUDE_FROM_ALL failtest/snapshot_without_state.cpp)
+add_library(gbrl_failtest_snapshot_without_state_control OBJECT failtest/snapshot_without_state.cpp)
+target_compile_definitions(gbrl_failtest_snapshot_without_state_control PRIVATE GBRL_FAILTEST_VALID)
+foreach(target IN ITEMS gbrl_failtest_snapshot_without_state gbrl_failtest_snapshot_without_state_control)
+  target_link_libraries(${target} PRIVATE gbrl::gbrl gbrl_warnings)
+endforeach()
+add_test(NAME packaging.failtest.snapshot_without_state
+         COMMAND "${CMAKE_COMMAND}" "-DBUILD_DIR=${CMAKE_BINARY_DIR}" "-DBUILD_TYPE=$<CONFIG>"
+                 "-DCONTROL_TARGET=gbrl_failtest_snapshot_without_state_control"
+                 "-DTARGET=gbrl_failtest_snapshot_without_state"
+                 "-DEXPECT_TEXT=needs an environment with a portable JSON state"
+                 -P "${CMAKE_CURRENT_SOURCE_DIR}/expect_compile_error.cmake")
+set_tests_properties(packaging.failtest.snapshot_without_state PROPERTIES RESOURCE_LOCK gbrl_build_tree)
+
 # --- Consumer projects -----------------------------------------------------------------------------
 # Each is configured in a fresh directory under this build tree with this build's generator, C++
 # compiler and configuration, and the dependency locations this build found, then built and run.

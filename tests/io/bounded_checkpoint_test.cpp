@@ -17,6 +17,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
@@ -173,6 +174,31 @@ TEST_CASE("checkpoint files nested too deep or with duplicate keys fail with mod
         {"\"envs.started\"", [](nlohmann::json& state) { state["envs"]["started"] = 1; }},
         {"\"envs.observations\"[1]", [](nlohmann::json& state) { state["envs"]["observations"][1] = 0.1; }},
         {"normaliser's moments", [](nlohmann::json& state) { state["normalizer"]["returns"]["variance"] = -1.0; }},
+        // Each copy's environment state, read by its load_state (time_limit, then CartPole).
+        {"\"envs.env_states\"[1]: CartPole-v1: saved time-limit state: field \"elapsed_steps\" holds 1.5",
+         [](nlohmann::json& state) { state["envs"]["env_states"][1]["elapsed_steps"] = 1.5; }},
+        {"saved time-limit state: missing field \"phase\"",
+         [](nlohmann::json& state) { state["envs"]["env_states"][0].erase("phase"); }},
+        {"CartPole-v1: saved state: field \"state\"[2] is not finite",
+         [](nlohmann::json& state) {
+             state["envs"]["env_states"][0]["env"]["state"][2] = std::numeric_limits<double>::quiet_NaN();
+         }},
+        {"CartPole-v1: saved state: field \"state\" holds an array of 3 numbers, not 4",
+         [](nlohmann::json& state) { state["envs"]["env_states"][1]["env"]["state"].erase(0); }},
+        {"CartPole-v1: saved state: field \"state\" holds \"upright\", not 4 numbers",
+         [](nlohmann::json& state) { state["envs"]["env_states"][1]["env"]["state"] = "upright"; }},
+        {"CartPole-v1: saved state: field \"rng\"[3] holds -1",
+         [](nlohmann::json& state) { state["envs"]["env_states"][0]["env"]["rng"][3] = -1; }},
+        {"CartPole-v1: saved state: field \"version\" holds 1.5",
+         [](nlohmann::json& state) { state["envs"]["env_states"][0]["env"]["version"] = 1.5; }},
+        {"\"envs.version\" holds 2.5", [](nlohmann::json& state) { state["envs"]["version"] = 2.5; }},
+        // A checkpoint of before portable environment state: its environments as raw bytes.
+        {"predates portable environment state",
+         [](nlohmann::json& state) {
+             state["envs"].erase("version");
+             state["envs"]["env_bytes"] = state["envs"]["env_states"].size();
+             state["envs"].erase("env_states");
+         }},
     };
     for (const auto& [expected, change] : bad_states) {
         INFO(expected);

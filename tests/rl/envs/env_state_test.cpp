@@ -1,6 +1,7 @@
 // Portable environment state: every environment's save_state() loads into a fresh environment that
 // then steps exactly as the original (bit for bit, generator included), damaged states are refused with
-// a value_error naming the environment and the field.
+// a value_error naming the environment and the field, and the vector environment's snapshot is built
+// from them (an old snapshot with raw bytes is refused, saying why).
 
 #include "../../../examples/inventory/inventory.hpp"
 
@@ -28,7 +29,8 @@ using inventory_example::inventory;
 using nlohmann::json;
 
 // Every built-in environment, its time-limit wrapper and the inventory example have a JSON state; an
-// environment without one (nan_env) is no json_state_environment.
+// environment without one (nan_env) is no json_state_environment, and vector_env::snapshot() refuses
+// it at compile time.
 static_assert(gbrl::json_state_environment<gbrl::cartpole> && gbrl::json_state_environment<gbrl::acrobot> &&
               gbrl::json_state_environment<gbrl::mountain_car> &&
               gbrl::json_state_environment<gbrl::mountain_car_continuous> &&
@@ -417,4 +419,84 @@ TEST_CASE("damaged time-limit and inventory states are refused, naming the field
                   {grid_who, "\"agent_pos\"[1] holds 1.5"});
     check_refused(grid, grid_state, [](json& s) { s["state"]["grid"][0][0][0] = 2.5; },
                   {grid_who, "\"object\" holds 2.5"});
+}
+
+TEST_CASE("the vector environment's snapshot holds every copy's JSON state and is versioned",
+          "[rl][envs][vector_env][env_state]") {
+    using env_type = gbrl::time_limit<gbrl::cartpole>;
+    gbrl::vector_env<env_type> a(3, env_type{});
+    a.reset(21);
+    gbrl::rng actions(4);
+    std::vector<int> step_actions(3);
+    const auto draw = [&] {
+        for (auto& action : step_actions) action = static_cast<int>(actions.below(2));
+        return std::span<const int>(step_actions);
+    };
+    for (int t = 0; t < 70; ++t) (void)a.step(draw());
+    const json saved = a.snapshot();
+    CHECK(saved.at("version") == 2);
+    CHECK_FALSE(saved.contains("env_bytes"));
+    REQUIRE(saved.at("env_states").size() == 3);
+    CHECK(saved.at("env_states")[1] == a.env(1).save_state());
+
+    gbrl::vector_env<env_type> b(3, env_type{});
+    b.restore(json::from_cbor(json::to_cbor(saved)));
+    CHECK(b.snapshot() == saved);
+    for (int t = 0; t < 2000; ++t) {
+        const auto step = draw();
+        const auto& ra = a.step(step);
+        const auto ra_observations = ra.observations;
+        const auto ra_rewards = ra.rewards;
+        const auto ra_terminated = ra.terminated;
+        const auto ra_truncated = ra.truncated;
+        const auto& rb = b.step(step);
+        REQUIRE(ra_observations == rb.observations);
+        REQUIRE(ra_rewards == rb.rewards);
+        REQUIRE((ra_terminated == rb.terminated).all());
+        REQUIRE((ra_truncated == rb.truncated).all());
+    }
+    CHECK(a.snapshot() == b.snapshot());
+
+    const auto refused = [&](const std::function<void(json&)>& damage, const std::vector<std::string>& expected) {
+        json damaged = saved;
+        damage(damaged);
+        gbrl::vector_env<env_type> target(3, env_type{});
+        target.reset(5);
+        const json before = target.snapshot();
+        std::string message;
+        try {
+            target.restore(damaged);
+        } catch (const gbrl::error& failure) {
+            message = failure.what();
+        }
+        INFO("message: " << message);
+        REQUIRE_FALSE(message.empty());
+        for (const auto& part : expected) CHECK_THAT(message, Contains(part));
+        CHECK(target.snapshot() == before); // nothing changed
+    };
+    // A snapshot of before portable environment state: raw bytes, no version.
+    refused(
+        [](json& s) {
+            s.erase("version");
+            s.erase("env_states");
+            s["env_bytes"] = {"00ff", "00ff", "00ff"};
+        },
+        {"version 1", "\"CartPole-v1\"", "raw bytes", "predates portable environment state", "version 2"});
+    refused([](json& s) { s["version"] = 3; }, {"environment snapshot of version 3", "versions 1 and 2"});
+    refused([](json& s) { s["version"] = 2.5; }, {"\"envs.version\" holds 2.5"});
+    refused([](json& s) { s["env_states"][2]["env"]["state"][3] = "fast"; },
+            {"field \"envs.env_states\"[2]", "CartPole-v1: saved state: field \"state\"[3] holds \"fast\""});
+    refused([](json& s) { s["env_states"][0]["elapsed_steps"] = 2.5; },
+            {"field \"envs.env_states\"[0]", "saved time-limit state: field \"elapsed_steps\" holds 2.5"});
+    refused([](json& s) { s["env_states"].erase(1); }, {"snapshot has 2 copies, this has 3"});
+    refused([](json& s) { s["lengths"][1] = 1.5; }, {"\"envs.lengths\"[1] holds 1.5"});
+    refused([](json& s) { s["started"] = "yes"; }, {"\"envs.started\""});
+    // A snapshot of version 1 whose environments were saved as JSON (MiniGrid's, unchanged) still loads.
+    gbrl::vector_env<gbrl::minigrid_env> grids(2, gbrl::minigrid_env("MiniGrid-DoorKey-5x5-v0"));
+    grids.reset(8);
+    json old = grids.snapshot();
+    old.erase("version");
+    gbrl::vector_env<gbrl::minigrid_env> restored(2, gbrl::minigrid_env("MiniGrid-DoorKey-5x5-v0"));
+    restored.restore(old);
+    CHECK(restored.snapshot() == grids.snapshot());
 }

@@ -65,13 +65,10 @@ std::filesystem::path fresh_folder(const char* name) {
 }
 
 /// The trainer's state without its wall-clock fields and its progress reports, which depend on
-/// when reports fell due, and without the environments' raw bytes, whose padding may differ between
-/// equal states (the environments' states show in the observations, returns and lengths, and their
-/// generators in the episodes that start after the checkpoint).
+/// when reports fell due. The environments' JSON states stay: equal runs have equal ones.
 nlohmann::json without_timing(nlohmann::json state) {
     state.erase("seconds");
     state.erase("history");
-    state["envs"].erase("env_bytes");
     return state;
 }
 

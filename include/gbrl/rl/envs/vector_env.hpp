@@ -17,7 +17,6 @@
 #include <span>
 #include <string>
 #include <string_view>
-#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -153,37 +152,29 @@ template <environment Env> class vector_env {
         return step(std::span<const action_type>(action_buffer_));
     }
 
-    /// Everything a checkpoint needs to continue exactly: every copy's environment (its state, time
-    /// limit counter and random generator), the running episode returns and lengths, the current
-    /// observations and the open columns' strings. An environment with a JSON state
-    /// (json_state_environment) is saved portably; other environments must be trivially copyable and
-    /// are saved as bytes, valid only for the same build of the same Env (padding bytes are copied too,
-    /// so two equal states may give different snapshots; restore() only needs them to give equal states).
+    /// The version of snapshot()'s layout. Version 1 (no "version" field) saved environments without a
+    /// JSON state as their raw bytes ("env_bytes"); version 2 saves every environment's JSON state.
+    static constexpr int k_snapshot_version = 2;
+
+    /// Everything a checkpoint needs to continue exactly: every copy's environment as its portable JSON
+    /// state (save_state(): its state, time-limit counter and random generator), the running episode
+    /// returns and lengths, the current observations and the open columns' strings. An environment
+    /// without a JSON state cannot be checkpointed (a compile-time error says so).
     [[nodiscard]] nlohmann::json snapshot() const {
+        static_assert(json_state_environment<Env>,
+                      "vector_env::snapshot() (and so save_checkpoint) needs an environment with a portable JSON "
+                      "state: give Env `nlohmann::json save_state() const` and `void load_state(const "
+                      "nlohmann::json&)` (json_state_environment; see gbrl/rl/envs/env_state.hpp)");
         nlohmann::json envs = nlohmann::json::array();
-        for (const Env& env : envs_) {
-            if constexpr (json_state_environment<Env>) {
-                envs.push_back(env.save_state());
-            } else {
-                static_assert(std::is_trivially_copyable_v<Env>,
-                              "a vector_env snapshot needs save_state()/load_state() or a trivially copyable Env");
-                const auto* bytes = reinterpret_cast<const unsigned char*>(&env);
-                std::string hex;
-                for (std::size_t k = 0; k < sizeof(Env); ++k) {
-                    static constexpr char k_digits[] = "0123456789abcdef";
-                    hex += k_digits[bytes[k] >> 4];
-                    hex += k_digits[bytes[k] & 15];
-                }
-                envs.push_back(std::move(hex));
-            }
-        }
+        for (const Env& env : envs_) envs.push_back(env.save_state());
         const row_matrix& obs = result_.observations;
         const code_matrix& codes = result_.codes;
         nlohmann::json categories = nlohmann::json::array();
         for (int c = 0; c < encoder_.categories().n_features(); ++c)
             categories.push_back(encoder_.categories().names(c));
-        return {{"env", std::string(id())},
-                {json_state_environment<Env> ? "env_states" : "env_bytes", envs},
+        return {{"version", k_snapshot_version},
+                {"env", std::string(id())},
+                {"env_states", envs},
                 {"returns", returns_},
                 {"lengths", lengths_},
                 {"observations", std::vector<float>(obs.data(), obs.data() + obs.size())},
@@ -192,48 +183,76 @@ template <environment Env> class vector_env {
                 {"started", started_}};
     }
 
-    /// Puts back what snapshot() saved; throws gbrl::value_error when it does not fit, and
-    /// gbrl::model_file_error for a number that is not exactly of its field's type (read_value). Bytes
-    /// are trusted: a checkpoint guards them with a checksum.
+    /// Puts back what snapshot() saved; throws gbrl::value_error when it does not fit (a copy's
+    /// environment state is refused by its load_state, the message naming the copy), and
+    /// gbrl::model_file_error for a number that is not exactly of its field's type (read_value). A
+    /// snapshot of version 1 (before portable environment state) is read when its environments were
+    /// saved as JSON ("env_states"); one that holds them as raw bytes ("env_bytes") is refused, saying
+    /// so. Nothing changes when it throws.
     void restore(const nlohmann::json& saved) {
+        static_assert(json_state_environment<Env>,
+                      "vector_env::restore() (and so load_checkpoint) needs an environment with a portable JSON "
+                      "state: give Env `nlohmann::json save_state() const` and `void load_state(const "
+                      "nlohmann::json&)` (json_state_environment; see gbrl/rl/envs/env_state.hpp)");
         try {
+            detail::require(saved.is_object(), "damaged environment snapshot: not a JSON object");
+            const int version =
+                saved.contains("version") ? detail::read_value<int>(saved.at("version"), "envs.version") : 1;
+            if (version == 1 && saved.contains("env_bytes"))
+                throw value_error(
+                    detail::concat("the environment snapshot (version 1) holds the copies of ", saved.at("env").dump(),
+                                   " as raw bytes (\"env_bytes\"): ",
+                                   "the checkpoint predates portable environment state (snapshot version ",
+                                   k_snapshot_version, ") and this build cannot resume it; start the run again"));
+            detail::require(version == 1 || version == k_snapshot_version, "environment snapshot of version ", version,
+                            "; this build reads versions 1 and ", k_snapshot_version);
             detail::require(saved.at("env").get<std::string>() == id(), "snapshot of ", saved.at("env").dump(),
                             " restored into ", id());
-            if constexpr (json_state_environment<Env>) {
-                const auto& envs = saved.at("env_states");
-                detail::require(envs.is_array() && envs.size() == envs_.size(), "snapshot has ", envs.size(),
-                                " copies, this has ", envs_.size());
-                std::vector<Env> restored = envs_;
-                for (std::size_t i = 0; i < envs.size(); ++i) restored[i].load_state(envs[i]);
-                envs_ = std::move(restored);
-            } else {
-                restore_bytes(saved.at("env_bytes").get<std::vector<std::string>>());
+            const auto& envs = saved.at("env_states");
+            detail::require(envs.is_array() && envs.size() == envs_.size(), "snapshot has ",
+                            envs.is_array() ? envs.size() : 0, " copies, this has ", envs_.size());
+            std::vector<Env> restored = envs_;
+            for (std::size_t i = 0; i < envs.size(); ++i) {
+                try {
+                    restored[i].load_state(envs[i]);
+                } catch (const error& failure) {
+                    throw value_error(detail::concat("field \"envs.env_states\"[", i, "]: ", failure.what()));
+                }
             }
             using detail::read_value;
-            returns_ = read_value<std::vector<double>>(saved.at("returns"), "envs.returns");
-            lengths_ = read_value<std::vector<index_t>>(saved.at("lengths"), "envs.lengths");
-            for (const index_t length : lengths_)
+            auto returns = read_value<std::vector<double>>(saved.at("returns"), "envs.returns");
+            auto lengths = read_value<std::vector<index_t>>(saved.at("lengths"), "envs.lengths");
+            for (const index_t length : lengths)
                 detail::require(length >= 0, "snapshot episode length ", length, " is negative");
             const auto obs = read_value<std::vector<float>>(saved.at("observations"), "envs.observations");
             const auto codes = saved.contains("codes")
                                    ? read_value<std::vector<std::int32_t>>(saved.at("codes"), "envs.codes")
                                    : std::vector<std::int32_t>();
-            detail::require(returns_.size() == envs_.size() && lengths_.size() == envs_.size() &&
+            detail::require(returns.size() == envs_.size() && lengths.size() == envs_.size() &&
                                 static_cast<index_t>(obs.size()) == result_.observations.size() &&
                                 static_cast<index_t>(codes.size()) == result_.codes.size(),
                             "snapshot sizes do not match the vector environment");
+            observation_encoder<Env> encoder = encoder_;
+            if (saved.contains("categories"))
+                encoder.restore_categories(category_dictionary::from_names(
+                    read_value<std::vector<std::vector<std::string>>>(saved.at("categories"), "envs.categories")));
+            const index_t n_columns = result_.codes.cols();
+            for (std::size_t k = 0; k < codes.size(); ++k) {
+                // The code matrix is row-major: entry k is copy k / columns, column k % columns.
+                const auto c = static_cast<int>(static_cast<index_t>(k) % n_columns);
+                detail::require(codes[k] >= 0 && codes[k] < encoder.categories().size(c), "snapshot code ", codes[k],
+                                " of copy ", static_cast<index_t>(k) / n_columns, " is not in column ", c,
+                                "'s dictionary");
+            }
+            const bool started = read_value<bool>(saved.at("started"), "envs.started");
+            // Everything read and checked: nothing has changed so far.
+            envs_ = std::move(restored);
+            encoder_ = std::move(encoder);
+            returns_ = std::move(returns);
+            lengths_ = std::move(lengths);
             std::copy(obs.begin(), obs.end(), result_.observations.data());
             std::copy(codes.begin(), codes.end(), result_.codes.data());
-            if (saved.contains("categories"))
-                encoder_.restore_categories(category_dictionary::from_names(
-                    read_value<std::vector<std::vector<std::string>>>(saved.at("categories"), "envs.categories")));
-            for (index_t i = 0; i < result_.codes.rows(); ++i)
-                for (index_t c = 0; c < result_.codes.cols(); ++c)
-                    detail::require(result_.codes(i, c) >= 0 &&
-                                        result_.codes(i, c) < encoder_.categories().size(static_cast<int>(c)),
-                                    "snapshot code ", result_.codes(i, c), " of copy ", i, " is not in column ", c,
-                                    "'s dictionary");
-            started_ = read_value<bool>(saved.at("started"), "envs.started");
+            started_ = started;
         } catch (const nlohmann::json::exception& failure) {
             throw value_error(detail::concat("damaged environment snapshot: ", failure.what()));
         }
@@ -247,22 +266,6 @@ template <environment Env> class vector_env {
 
   private:
     static std::size_t at(index_t i) { return static_cast<std::size_t>(i); }
-
-    void restore_bytes(const std::vector<std::string>& envs) {
-        detail::require(envs.size() == envs_.size(), "snapshot has ", envs.size(), " copies, this has ", envs_.size());
-        for (std::size_t i = 0; i < envs.size(); ++i) {
-            detail::require(envs[i].size() == 2 * sizeof(Env), "snapshot of copy ", i, " has the wrong size");
-            const auto digit = [&](char c) {
-                const auto position = std::string_view("0123456789abcdef").find(c);
-                detail::require(position != std::string_view::npos, "snapshot of copy ", i,
-                                " has a character that is not a hex digit");
-                return static_cast<unsigned char>(position);
-            };
-            auto* bytes = reinterpret_cast<unsigned char*>(&envs_[i]);
-            for (std::size_t k = 0; k < sizeof(Env); ++k)
-                bytes[k] = static_cast<unsigned char>(digit(envs[i][2 * k]) << 4 | digit(envs[i][2 * k + 1]));
-        }
-    }
 
     /// encoder_.write, with the copy's place in its episode added to the message of an observation
     /// that is refused (not finite, or a code outside its vocabulary): step `step` of the episode, 0
