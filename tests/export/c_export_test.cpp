@@ -12,6 +12,7 @@
 #include <gbrl/gbrl.hpp>
 #include <gbrl/rl/actor_critic.hpp>
 #include <gbrl/rl/distributions/categorical.hpp>
+#include <gbrl/rl/distributions/diag_gaussian.hpp>
 #include <gbrl/rl/envs/cartpole.hpp>
 #include <gbrl/rl/envs/time_limit.hpp>
 #include <gbrl/rl/losses/ppo.hpp>
