@@ -192,7 +192,7 @@ TEST_CASE("the tree-lane predictor of one or two rows equals the walk for every 
     // levels that send everything left), ranges that start and end inside a group, more features
     // than a register holds (gathered), categorical lanes beside numeric ones, unseen codes.
     gbrl::rng random(16);
-    for (const auto [n_numeric, n_categorical, n_outputs] :
+    for (const auto& [n_numeric, n_categorical, n_outputs] :
          {std::tuple{4, 0, 3}, std::tuple{6, 2, 1}, std::tuple{0, 3, 2}, std::tuple{14, 6, 17}}) {
         gbrl::oblivious_forest forest(n_outputs, n_numeric);
         for (int t = 0; t < 70; ++t) // depths 0 to 9, shallow ones first within a group

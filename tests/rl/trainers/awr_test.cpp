@@ -93,7 +93,7 @@ gbrl::rl::transition_buffer collection(int n_envs, index_t rows, int number) {
 } // namespace
 
 TEST_CASE("PPO's shuffled epochs visit every row once per epoch", "[rl][update_rule]") {
-    for (const auto [rows, batch, epochs] : {std::tuple{1024, 64, 1}, std::tuple{1000, 64, 3}, std::tuple{7, 10, 2}}) {
+    for (const auto& [rows, batch, epochs] : {std::tuple{1024, 64, 1}, std::tuple{1000, 64, 3}, std::tuple{7, 10, 2}}) {
         const gbrl::rl::shuffled_epochs rule{1, rows, epochs, batch};
         const auto batches = minibatches_of(rule, rows, 4);
         const int per_epoch = (rows + batch - 1) / batch;

@@ -25,8 +25,8 @@ class transition_buffer {
   public:
     transition_buffer() = default;
     transition_buffer(int n_envs, index_t n_numeric, index_t n_categorical, index_t n_outputs, index_t action_dim)
-        : n_envs_(n_envs), observations(0, n_numeric), codes(0, n_categorical), outputs(0, n_outputs),
-          actions(0, action_dim), final_observations(0, n_numeric), final_codes(0, n_categorical) {}
+        : observations(0, n_numeric), codes(0, n_categorical), outputs(0, n_outputs), actions(0, action_dim),
+          final_observations(0, n_numeric), final_codes(0, n_categorical), n_envs_(n_envs) {}
 
     [[nodiscard]] index_t size() const { return observations.rows(); }
     [[nodiscard]] int n_envs() const { return n_envs_; }
