@@ -109,7 +109,7 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
             if (rule_.trains_after(steps_)) train_phase();
             // A rule that keeps no more than one collection has no use for these rows any more
             // (and a checkpoint need not carry them).
-            if (rule_.capacity() <= recent_rows()) buffer_.clear();
+            if (!keeps_transitions()) buffer_.clear();
             const auto now = std::chrono::steady_clock::now();
             if (std::chrono::duration<double>(now - last_report).count() >= config_.log_interval_seconds ||
                 steps_ >= target) {
@@ -334,6 +334,8 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
     [[nodiscard]] index_t recent_rows() const {
         return static_cast<index_t>(config_.n_envs) * rule_.steps_per_collection();
     }
+    /// Whether the update rule keeps transitions from one phase to the next (a replay buffer).
+    [[nodiscard]] bool keeps_transitions() const { return rule_.capacity() > recent_rows(); }
 
     /// The update rule's number of vector steps into recent_, with the predictions they acted on.
     void collect() {
@@ -447,7 +449,7 @@ template <class ActorCritic, distribution Dist, actor_critic_loss Loss, environm
         const double scale = 1.0 / n_batches;
         last_stats_ = {sum.policy_loss * scale, sum.value_loss * scale, sum.entropy_loss * scale, sum.approx_kl * scale,
                        sum.clip_fraction * scale};
-        if (rule_.capacity() > recent_rows()) buffer_.outputs = model_.outputs(cache);
+        if (keeps_transitions()) buffer_.outputs = model_.outputs(cache);
     }
 
     /// Every predict of the trainer goes through here: open columns' new strings reach the model's
